@@ -53,7 +53,12 @@ target_link_libraries(rttloc_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_j
 
 # daemon/: the programs.
 add_executable(rttloc
+  daemon/rttloc_calibrate.cpp
+  daemon/rttloc_evaluate.cpp
+  daemon/rttloc_import.cpp
   daemon/rttloc_main.cpp
+  daemon/rttloc_render.cpp
+  daemon/rttloc_simulate.cpp
 )
 target_link_libraries(rttloc PRIVATE rttloc::core CLI11::CLI11 rttloc_flags)
 install(TARGETS rttloc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
