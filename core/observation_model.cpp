@@ -18,7 +18,17 @@ Result<void> ValidateOutliers(const OutlierFloor& outliers) {
   return Ok();
 }
 
+// Past this many sigmas (or widths) a Gaussian (or exponential) term is below 1e-17 of its peak.
+constexpr double kNegligibleZ = 9.0;
+constexpr double kNegligibleExponent = 40.0;
+
 }  // namespace
+
+void ObservationModel::Tabulate(double y_m, double step_m, std::span<float> out) const {
+  for (size_t k = 0; k < out.size(); ++k) {
+    out[k] = static_cast<float>(Density(y_m, static_cast<double>(k) * step_m));
+  }
+}
 
 Result<void> OneSidedModelParams::Validate() const {
   if (!(x0_m >= 0.0)) return MakeError(ErrorCode::kInvalidArgument, "x0 must be >= 0 m");
@@ -50,6 +60,28 @@ double OneSidedModel::Density(double y_m, double x_m) const {
   const double z = (y_m - mean) / sigma;
   const double gaussian = kInvSqrt2Pi / sigma * std::exp(-0.5 * z * z);
   return (1.0 - params_.outliers.weight) * gaussian + params_.outliers.Density();
+}
+
+void OneSidedModel::Tabulate(double y_m, double step_m, std::span<float> out) const {
+  if (cached_step_m_ != step_m || cached_mean_m_.size() < out.size()) {
+    cached_step_m_ = step_m;
+    cached_mean_m_.resize(out.size());
+    cached_inverse_sigma_.resize(out.size());
+    for (size_t k = 0; k < out.size(); ++k) {
+      const double x_m = static_cast<double>(k) * step_m;
+      cached_mean_m_[k] = OneSidedMean(params_, x_m);
+      cached_inverse_sigma_[k] = 1.0 / OneSidedSigma(params_, x_m);
+    }
+  }
+  const double floor = params_.outliers.Density();
+  const double weight = (1.0 - params_.outliers.weight) * kInvSqrt2Pi;
+  for (size_t k = 0; k < out.size(); ++k) {
+    const double z = (y_m - cached_mean_m_[k]) * cached_inverse_sigma_[k];
+    double density = floor;
+    if (std::fabs(z) < kNegligibleZ)
+      density += weight * cached_inverse_sigma_[k] * std::exp(-0.5 * z * z);
+    out[k] = static_cast<float>(density);
+  }
 }
 
 std::string OneSidedModel::Describe() const {
@@ -100,6 +132,31 @@ double TwoSidedRatioModel::Density(double y_m, double x_m) const {
   double core = 0.0;
   if (scale > 0.0) core = Shape(y_m / scale) * inverse_normaliser_ / scale;
   return (1.0 - params_.outliers.weight) * core + params_.outliers.Density();
+}
+
+void TwoSidedRatioModel::Tabulate(double y_m, double step_m, std::span<float> out) const {
+  if (cached_step_m_ != step_m || cached_inverse_scale_.size() < out.size()) {
+    cached_step_m_ = step_m;
+    cached_inverse_scale_.resize(out.size());
+    for (size_t k = 0; k < out.size(); ++k) {
+      const double x_m = static_cast<double>(k) * step_m;
+      cached_inverse_scale_[k] = 1.0 / std::sqrt(x_m * x_m + params_.soft_m * params_.soft_m);
+    }
+  }
+  const double floor = params_.outliers.Density();
+  const double weight = (1.0 - params_.outliers.weight) * inverse_normaliser_;
+  // Outside [lowest, highest] both exponentials of the shape are negligible.
+  const double lowest = params_.ratio_left - kNegligibleExponent * params_.width_left;
+  const double highest = params_.ratio_right + kNegligibleExponent * params_.width_right;
+  for (size_t k = 0; k < out.size(); ++k) {
+    const double inverse_scale = cached_inverse_scale_[k];
+    const double ratio = y_m * inverse_scale;
+    double density = floor;
+    if (std::isfinite(inverse_scale) && ratio > lowest && ratio < highest) {
+      density += weight * Shape(ratio) * inverse_scale;
+    }
+    out[k] = static_cast<float>(density);
+  }
 }
 
 std::string TwoSidedRatioModel::Describe() const {

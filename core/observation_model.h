@@ -5,7 +5,9 @@
 #define RTTLOC_CORE_OBSERVATION_MODEL_H_
 
 #include <memory>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "core/result.h"
 
@@ -17,6 +19,9 @@ class ObservationModel {
   // p(y | x) in 1/m, outlier floor included.
   virtual double Density(double y_m, double x_m) const = 0;
   virtual std::string Describe() const = 0;
+  // out[k] = Density(y_m, k * step_m): the rate vector of Horn 2022 sec. 6 before normalisation.
+  // Models override it to reuse terms that depend on the distance only.
+  virtual void Tabulate(double y_m, double step_m, std::span<float> out) const;
 };
 
 // Uniform outlier floor: with probability `weight` a range is anywhere in [0, span_m].
@@ -32,8 +37,8 @@ struct OneSidedModelParams {
   double alpha_per_m = 0.043;  // 1 / (x_m - x0), x_m = 30 m where the mean ratio peaks
   double amplitude = 2.23;     // A = e (f(x_m) - 1), f(x_m) = 1.82
   double sigma0_m = 4.0;
-  double sigma_slope = 0.55;   // m, dimensionless slope of the sd's linear part
-  double beta_per_m = 0.015;   // 1 / lambda, lambda = 66 m
+  double sigma_slope = 0.55;  // m, dimensionless slope of the sd's linear part
+  double beta_per_m = 0.015;  // 1 / lambda, lambda = 66 m
   OutlierFloor outliers;
 
   Result<void> Validate() const;
@@ -51,10 +56,14 @@ class OneSidedModel final : public ObservationModel {
   // Gaussian of eq. 4 mixed with the outlier floor.
   double Density(double y_m, double x_m) const override;
   std::string Describe() const override;
+  void Tabulate(double y_m, double step_m, std::span<float> out) const override;
   const OneSidedModelParams& params() const { return params_; }
 
  private:
   OneSidedModelParams params_;
+  // mu(x_k), 1/sigma(x_k) for the last (step, size) tabulated: the same for every range.
+  mutable double cached_step_m_ = 0.0;
+  mutable std::vector<double> cached_mean_m_, cached_inverse_sigma_;
 };
 
 // Two-sided RTT: Horn's "double exponential" on the ratio rho = y / x, flat-topped between
@@ -79,6 +88,7 @@ class TwoSidedRatioModel final : public ObservationModel {
   explicit TwoSidedRatioModel(const TwoSidedModelParams& params);
   double Density(double y_m, double x_m) const override;
   std::string Describe() const override;
+  void Tabulate(double y_m, double step_m, std::span<float> out) const override;
   const TwoSidedModelParams& params() const { return params_; }
   // The unnormalised flat-topped shape f(rho).
   double Shape(double ratio) const;
@@ -86,6 +96,8 @@ class TwoSidedRatioModel final : public ObservationModel {
  private:
   TwoSidedModelParams params_;
   double inverse_normaliser_;  // 1 / Z
+  mutable double cached_step_m_ = 0.0;
+  mutable std::vector<double> cached_inverse_scale_;  // 1 / x_s at x_k
 };
 
 }  // namespace rttloc::core

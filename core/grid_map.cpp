@@ -1,0 +1,148 @@
+#include "core/grid_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace rttloc::core {
+namespace {
+
+double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+bool OnSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) &&
+         std::min(a.y(), b.y()) <= p.y() && p.y() <= std::max(a.y(), b.y());
+}
+
+}  // namespace
+
+Result<void> GridOptions::Validate() const {
+  if (!(cell_m >= 0.05 && cell_m <= 10.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "cell size must be 0.05..10 m");
+  }
+  if (!(device_height_m >= 0.0 && device_height_m <= 10.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "device height must be 0..10 m");
+  }
+  if (max_cells == 0) return MakeError(ErrorCode::kInvalidArgument, "max cells must be positive");
+  return Ok();
+}
+
+bool PointInPolygon(const Eigen::Vector2d& point, const std::vector<Eigen::Vector2d>& polygon) {
+  bool inside = false;
+  const size_t n = polygon.size();
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Eigen::Vector2d& a = polygon[i];
+    const Eigen::Vector2d& b = polygon[j];
+    if ((a.y() > point.y()) != (b.y() > point.y())) {
+      const double x_cross = a.x() + (point.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      if (point.x() < x_cross) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                       const Eigen::Vector2d& d) {
+  const double d1 = Cross(c, d, a), d2 = Cross(c, d, b);
+  const double d3 = Cross(a, b, c), d4 = Cross(a, b, d);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) {
+    return true;
+  }
+  return (d1 == 0 && OnSegment(c, d, a)) || (d2 == 0 && OnSegment(c, d, b)) ||
+         (d3 == 0 && OnSegment(a, b, c)) || (d4 == 0 && OnSegment(a, b, d));
+}
+
+Result<GridMap> GridMap::Build(const Site& site, const GridOptions& options) {
+  RTTLOC_RETURN_IF_ERROR(options.Validate());
+  GridMap map;
+  map.cell_m_ = options.cell_m;
+  map.origin_ = site.bounds_min;
+  const Eigen::Vector2d extent = site.bounds_max - site.bounds_min;
+  const double nx = std::ceil(extent.x() / options.cell_m - 1e-9);
+  const double ny = std::ceil(extent.y() / options.cell_m - 1e-9);
+  const double cells = nx * ny * static_cast<double>(site.floors.size());
+  if (nx < 1 || ny < 1 || cells > static_cast<double>(options.max_cells) || nx > 60000 ||
+      ny > 60000) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "site '" + site.name + "' needs " + std::to_string(static_cast<long>(cells)) +
+                         " cells at " + std::to_string(options.cell_m) +
+                         " m, more than the limit of " + std::to_string(options.max_cells) +
+                         " (use larger cells)");
+  }
+  map.nx_ = static_cast<int>(nx);
+  map.ny_ = static_cast<int>(ny);
+  for (const Floor& floor : site.floors) {
+    map.level_ids_.push_back(floor.level);
+    map.device_z_m_.push_back(floor.z_m + options.device_height_m);
+  }
+  const size_t total = static_cast<size_t>(cells);
+  map.free_.assign(total, 1);
+  map.east_closed_.assign(total, 0);
+  map.north_closed_.assign(total, 0);
+  map.BlockObstacles(site);
+  map.CloseWallEdges(site);
+  map.free_count_ = static_cast<size_t>(std::count(map.free_.begin(), map.free_.end(), 1));
+  if (map.free_count_ == 0) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "site '" + site.name + "': obstacles cover every cell of the grid");
+  }
+  return map;
+}
+
+int GridMap::LevelIndex(int level_id) const {
+  for (size_t i = 0; i < level_ids_.size(); ++i) {
+    if (level_ids_[i] == level_id) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+Eigen::Vector2i GridMap::CellOf(const Eigen::Vector2d& point_m) const {
+  const Eigen::Vector2d local = (point_m - origin_) / cell_m_;
+  const int ix = std::clamp(static_cast<int>(std::floor(local.x())), 0, nx_ - 1);
+  const int iy = std::clamp(static_cast<int>(std::floor(local.y())), 0, ny_ - 1);
+  return {ix, iy};
+}
+
+void GridMap::BlockObstacles(const Site& site) {
+  for (const Obstacle& obstacle : site.obstacles) {
+    const int level = LevelIndex(obstacle.level);
+    Eigen::Vector2d low = obstacle.polygon[0], high = obstacle.polygon[0];
+    for (const auto& vertex : obstacle.polygon) {
+      low = low.cwiseMin(vertex);
+      high = high.cwiseMax(vertex);
+    }
+    const Eigen::Vector2i first = CellOf(low), last = CellOf(high);
+    for (int iy = first.y(); iy <= last.y(); ++iy) {
+      for (int ix = first.x(); ix <= last.x(); ++ix) {
+        if (PointInPolygon({CellX(ix), CellY(iy)}, obstacle.polygon))
+          free_[Index(level, iy, ix)] = 0;
+      }
+    }
+  }
+}
+
+void GridMap::CloseWallEdges(const Site& site) {
+  for (const Wall& wall : site.walls) {
+    const int level = LevelIndex(wall.level);
+    const Eigen::Vector2i first = CellOf(wall.from.cwiseMin(wall.to));
+    const Eigen::Vector2i last = CellOf(wall.from.cwiseMax(wall.to));
+    for (int iy = std::max(0, first.y() - 1); iy <= std::min(ny_ - 1, last.y() + 1); ++iy) {
+      for (int ix = std::max(0, first.x() - 1); ix <= std::min(nx_ - 1, last.x() + 1); ++ix) {
+        const Eigen::Vector2d centre(CellX(ix), CellY(iy));
+        const size_t index = Index(level, iy, ix);
+        if (ix + 1 < nx_ &&
+            SegmentsIntersect(centre, {CellX(ix + 1), centre.y()}, wall.from, wall.to)) {
+          east_closed_[index] = 1;
+        }
+        if (iy + 1 < ny_ &&
+            SegmentsIntersect(centre, {centre.x(), CellY(iy + 1)}, wall.from, wall.to)) {
+          north_closed_[index] = 1;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace rttloc::core

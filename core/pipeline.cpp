@@ -1,0 +1,131 @@
+#include "core/pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rttloc::core {
+
+Result<void> PipelineOptions::Validate() const {
+  RTTLOC_RETURN_IF_ERROR(grid.Validate());
+  RTTLOC_RETURN_IF_ERROR(motion.Validate());
+  RTTLOC_RETURN_IF_ERROR(selection.Validate());
+  RTTLOC_RETURN_IF_ERROR(one_sided.Validate());
+  RTTLOC_RETURN_IF_ERROR(two_sided.Validate());
+  if (!(rate_step_m >= 0.01 && rate_step_m <= 1.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "rate vector step must be 0.01..1 m");
+  }
+  if (burst_size < 1 || burst_size > 31) {
+    return MakeError(ErrorCode::kInvalidArgument, "burst size must be 1..31");
+  }
+  return Ok();
+}
+
+Result<std::unique_ptr<Pipeline>> Pipeline::Create(const Site& site,
+                                                   const PipelineOptions& options) {
+  RTTLOC_RETURN_IF_ERROR(options.Validate());
+  RTTLOC_ASSIGN_OR_RETURN(GridMap map, GridMap::Build(site, options.grid));
+  return std::unique_ptr<Pipeline>(new Pipeline(site, options, std::move(map)));
+}
+
+Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map)
+    : site_(site),
+      options_(options),
+      map_(std::move(map)),
+      posterior_(map_),
+      transition_(map_, options.motion),
+      one_sided_(options.one_sided),
+      two_sided_(options.two_sided),
+      offsets_(site.offsets),
+      aps_(site_) {}
+
+void Pipeline::OnScan(const ScanEvent& event) { aps_.OnScan(event); }
+
+RangeRequest Pipeline::NextRequest(double now_s, const RadioCapabilities& capabilities) {
+  SelectionContext context;
+  context.now_s = now_s;
+  context.capabilities = capabilities;
+  if (last_fix_) context.position_m = last_fix_->position_m;
+  Selection selection = SelectTargets(aps_, site_.aps, context, options_.selection);
+  RangeRequest request;
+  request.targets = std::move(selection.targets);
+  request.burst_size = options_.burst_size;
+  aps_.OnRequest(request, now_s);
+  return request;
+}
+
+std::optional<double> Pipeline::OffsetFor(const MacAddress& bssid, int freq_mhz,
+                                          RangingMode mode) const {
+  const std::optional<SubBand> band = SubBandFromFrequency(freq_mhz);
+  if (band) {
+    if (auto offset = offsets_.Find({bssid.oui(), *band, mode})) return offset;
+  }
+  if (mode == RangingMode::kTwoSided) return 0.0;  // two-sided offsets are small: a fair default
+  return std::nullopt;
+}
+
+double Pipeline::MaxDistanceTo(const Eigen::Vector3d& ap_m) const {
+  const Eigen::Vector2d low = map_.origin();
+  const Eigen::Vector2d high = low + map_.cell_m() * Eigen::Vector2d(map_.nx(), map_.ny());
+  const double dx = std::max(std::fabs(ap_m.x() - low.x()), std::fabs(ap_m.x() - high.x()));
+  const double dy = std::max(std::fabs(ap_m.y() - low.y()), std::fabs(ap_m.y() - high.y()));
+  double dz = 0.0;
+  for (int level = 0; level < map_.level_count(); ++level) {
+    dz = std::max(dz, std::fabs(ap_m.z() - map_.DeviceZ(level)));
+  }
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
+  // Late events (t before the last one) are applied without going back in time.
+  const double dt_s = last_time_s_ ? std::max(0.0, event.t_s - *last_time_s_) : 0.0;
+  last_time_s_ = std::max(event.t_s, last_time_s_.value_or(event.t_s));
+  transition_.Predict(posterior_, dt_s);
+
+  rates_.clear();
+  std::vector<MacAddress> used;
+  for (const RangeResult& result : event.results) {
+    ++counters_.results;
+    const ApRecord* record = aps_.Find(result.bssid);
+    if (record == nullptr) {
+      ++counters_.not_in_site;
+      continue;
+    }
+    const std::optional<double> offset = OffsetFor(result.bssid, result.freq_mhz, result.mode);
+    aps_.OnResult(result, event.t_s, offset);
+    if (result.status != RangeStatus::kSuccess) {
+      ++counters_.failures;
+      continue;
+    }
+    if (!offset) {
+      ++counters_.no_offset;
+      continue;
+    }
+    const SiteAp& ap = site_.aps[record->ap_index];
+    const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
+                               site_.AbsoluteZ(ap.level, ap.position.z()));
+    const ObservationModel& model = result.mode == RangingMode::kOneSided
+                                        ? static_cast<const ObservationModel&>(one_sided_)
+                                        : two_sided_;
+    rates_.push_back(BuildRateVector(model, result.dist_m - *offset, ap_m, MaxDistanceTo(ap_m),
+                                     options_.rate_step_m));
+    used.push_back(result.bssid);
+    ++counters_.used;
+  }
+  if (rates_.empty()) return std::nullopt;
+  const GridPosterior::UpdateStats stats = posterior_.Update(rates_);
+  if (stats.reset) ++counters_.posterior_resets;
+
+  Fix fix;
+  fix.t_s = event.t_s;
+  fix.estimate = estimator_.Compute(posterior_);
+  fix.position_m =
+      options_.point == EstimatePoint::kMean ? fix.estimate.mean_m : fix.estimate.mode_m;
+  fix.z_m = fix.estimate.z_m;
+  fix.level = fix.estimate.level;
+  fix.accuracy_m = fix.estimate.accuracy_m;
+  fix.used = std::move(used);
+  last_fix_ = fix;
+  return fix;
+}
+
+}  // namespace rttloc::core

@@ -1,0 +1,103 @@
+// The localisation pipeline of DESIGN.md sec. 1: scans feed the AP table; the selector picks
+// targets; each ranging result has its offset (per OUI, sub-band and mode) subtracted and becomes a
+// rate vector through the observation model of its mode; the grid predicts (random walk) to the
+// result's time, multiplies the rate vectors in, and yields an estimate. Time is passed in; nothing
+// reads a clock.
+#ifndef RTTLOC_CORE_PIPELINE_H_
+#define RTTLOC_CORE_PIPELINE_H_
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/ap_table.h"
+#include "core/estimate.h"
+#include "core/grid_map.h"
+#include "core/grid_posterior.h"
+#include "core/observation_model.h"
+#include "core/offsets.h"
+#include "core/radio.h"
+#include "core/selector.h"
+#include "core/site.h"
+#include "core/transition.h"
+
+namespace rttloc::core {
+
+enum class EstimatePoint { kMean, kMode };
+
+struct PipelineOptions {
+  GridOptions grid;
+  MotionOptions motion;
+  SelectionOptions selection;
+  OneSidedModelParams one_sided;
+  TwoSidedModelParams two_sided;
+  double rate_step_m = 0.1;  // spacing of the rate vectors' distances
+  int burst_size = 2;
+  EstimatePoint point = EstimatePoint::kMean;
+
+  Result<void> Validate() const;
+};
+
+struct Fix {
+  double t_s = 0.0;  // the measurement's time
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+  double z_m = 0.0;  // absolute
+  int level = 0;
+  double accuracy_m = 0.0;
+  Estimate estimate;
+  std::vector<MacAddress> used;  // BSSIDs whose ranges went into this fix
+};
+
+struct PipelineCounters {
+  size_t results = 0;           // range results seen
+  size_t used = 0;              // successes that became rate vectors
+  size_t no_offset = 0;         // one-sided successes without a known offset (not usable yet)
+  size_t not_in_site = 0;       // BSSIDs the site does not know
+  size_t failures = 0;          // no_response or failed
+  size_t posterior_resets = 0;  // epochs whose ranges contradicted everything
+};
+
+class Pipeline {
+ public:
+  static Result<std::unique_ptr<Pipeline>> Create(const Site& site, const PipelineOptions& options);
+
+  void OnScan(const ScanEvent& event);
+  // Targets for a ranging request at `now_s`; may be empty (nothing heard yet).
+  RangeRequest NextRequest(double now_s, const RadioCapabilities& capabilities);
+  // Predicts to the event's time and updates with its successes. No fix when nothing was usable.
+  std::optional<Fix> OnRange(const RangeEvent& event);
+
+  const Site& site() const { return site_; }
+  const GridMap& grid() const { return map_; }
+  const GridPosterior& posterior() const { return posterior_; }
+  const ApTable& aps() const { return aps_; }
+  const OffsetTable& offsets() const { return offsets_; }
+  const PipelineOptions& options() const { return options_; }
+  const std::optional<Fix>& last_fix() const { return last_fix_; }
+  const PipelineCounters& counters() const { return counters_; }
+  // Offset used for a result, if one is known (two-sided falls back to 0).
+  std::optional<double> OffsetFor(const MacAddress& bssid, int freq_mhz, RangingMode mode) const;
+
+ private:
+  Pipeline(const Site& site, const PipelineOptions& options, GridMap map);
+  double MaxDistanceTo(const Eigen::Vector3d& ap_m) const;
+
+  Site site_;
+  PipelineOptions options_;
+  GridMap map_;
+  GridPosterior posterior_;
+  Transition transition_;
+  Estimator estimator_;
+  OneSidedModel one_sided_;
+  TwoSidedRatioModel two_sided_;
+  OffsetTable offsets_;
+  ApTable aps_;
+  std::optional<double> last_time_s_;
+  std::optional<Fix> last_fix_;
+  PipelineCounters counters_;
+  std::vector<RateVector> rates_;
+};
+
+}  // namespace rttloc::core
+
+#endif  // RTTLOC_CORE_PIPELINE_H_

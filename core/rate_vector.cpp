@@ -1,0 +1,37 @@
+#include "core/rate_vector.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rttloc::core {
+
+float RateVector::At(double distance_m) const {
+  const double u = distance_m / step_m;
+  const size_t last = values.size() - 1;
+  if (!(u < static_cast<double>(last))) return values[last];
+  const size_t k = static_cast<size_t>(u);
+  const float fraction = static_cast<float>(u - static_cast<double>(k));
+  return values[k] + fraction * (values[k + 1] - values[k]);
+}
+
+RateVector BuildRateVector(const ObservationModel& model, double y_m,
+                           const Eigen::Vector3d& ap_position_m, double max_distance_m,
+                           double step_m) {
+  RateVector rate;
+  rate.ap_position_m = ap_position_m;
+  rate.step_m = step_m;
+  const size_t count =
+      std::max<size_t>(2, static_cast<size_t>(std::ceil(max_distance_m / step_m)) + 2);
+  rate.values.resize(count);
+  model.Tabulate(y_m, step_m, rate.values);
+  const float peak = *std::max_element(rate.values.begin(), rate.values.end());
+  if (peak > 0.0f && std::isfinite(peak)) {
+    const float scale = 1.0f / peak;
+    for (float& value : rate.values) value *= scale;
+  } else {
+    std::fill(rate.values.begin(), rate.values.end(), 1.0f);  // no information
+  }
+  return rate;
+}
+
+}  // namespace rttloc::core

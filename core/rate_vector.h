@@ -1,0 +1,31 @@
+// Rate vectors (Horn 2022 sec. 6): for one range y to one AP, r_y(x_k) = p(y | x_k) tabulated once
+// on equispaced distances x_k = k * step; each grid cell then looks up its 3-D distance to the AP
+// and interpolates linearly, so no transcendental function is evaluated per cell.
+#ifndef RTTLOC_CORE_RATE_VECTOR_H_
+#define RTTLOC_CORE_RATE_VECTOR_H_
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "core/observation_model.h"
+
+namespace rttloc::core {
+
+struct RateVector {
+  Eigen::Vector3d ap_position_m = Eigen::Vector3d::Zero();  // absolute
+  double step_m = 0.1;
+  std::vector<float> values;  // r(k * step), scaled so that the largest is 1; at least 2 entries
+
+  // Linear interpolation at distance d; beyond the table, its last value.
+  float At(double distance_m) const;
+};
+
+// Tabulates `model` for corrected range `y_m` on [0, max_distance_m] (one step past it, so every
+// cell whose distance is at most max_distance_m interpolates between two entries).
+RateVector BuildRateVector(const ObservationModel& model, double y_m,
+                           const Eigen::Vector3d& ap_position_m, double max_distance_m,
+                           double step_m);
+
+}  // namespace rttloc::core
+
+#endif  // RTTLOC_CORE_RATE_VECTOR_H_
