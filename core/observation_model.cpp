@@ -119,12 +119,10 @@ TwoSidedRatioModel::TwoSidedRatioModel(const TwoSidedModelParams& params) : para
 }
 
 double TwoSidedRatioModel::Shape(double ratio) const {
-  // Written so that neither exponent overflows: both exponents are bounded by the larger one.
   const double left = -(ratio - params_.ratio_left) / params_.width_left;
   const double right = (ratio - params_.ratio_right) / params_.width_right;
-  const double top = std::max(left, right);
-  if (top > 700.0) return 0.0;
-  return 1.0 / (std::exp(left) + std::exp(right));
+  if (std::max(left, right) > 700.0) return 0.0;  // exp would overflow; the shape is ~0 there
+  return 1.0 / (1.0 + std::exp(left) + std::exp(right));
 }
 
 double TwoSidedRatioModel::Density(double y_m, double x_m) const {

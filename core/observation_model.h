@@ -68,8 +68,9 @@ class OneSidedModel final : public ObservationModel {
 
 // Two-sided RTT: Horn's "double exponential" on the ratio rho = y / x, flat-topped between
 // ratio_left and ratio_right, with a fast exponential fall to the left and a slow one to the right:
-//   f(rho) = 1 / (exp(-(rho - ratio_left) / width_left) + exp((rho - ratio_right) / width_right)),
-//   p(y | x) = f(y / x_s) / (x_s Z),  x_s = sqrt(x^2 + soft_m^2),  Z = integral of f over rho > 0.
+//   f(rho) = 1 / (1 + exp(-(rho - ratio_left) / width_left) + exp((rho - ratio_right) /
+//   width_right)), p(y | x) = f(y / x_s) / (x_s Z),  x_s = sqrt(x^2 + soft_m^2),  Z = integral of f
+//   over rho > 0.
 // soft_m keeps the density finite next to an AP, where the ratio is ill-defined and an absolute
 // error floor dominates. The defaults are fitted on data/rtt-walks (docs/models.md says how).
 struct TwoSidedModelParams {

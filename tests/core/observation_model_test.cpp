@@ -53,12 +53,18 @@ TEST(OneSidedModelTest, DensityIntegratesToOneOverTheOutlierSpan) {
 }
 
 TEST(TwoSidedModelTest, ShapeIsFlatTopWithSlowRightTail) {
-  const TwoSidedRatioModel model(TwoSidedModelParams{});
-  const double top = model.Shape(1.07);
-  EXPECT_NEAR(model.Shape(1.05) / top, 1.0, 0.1);
-  EXPECT_NEAR(model.Shape(1.10) / top, 1.0, 0.1);
-  // 0.1 beyond each shoulder, the left side has fallen much further than the right.
-  EXPECT_LT(model.Shape(0.9), 0.05 * model.Shape(1.25));
+  TwoSidedModelParams params;
+  params.ratio_left = 1.0;
+  params.width_left = 0.01;
+  params.ratio_right = 1.2;
+  params.width_right = 0.03;
+  const TwoSidedRatioModel model(params);
+  const double top = model.Shape(1.1);
+  EXPECT_NEAR(model.Shape(1.04) / top, 1.0, 0.1);  // 4 and 3 widths inside the shoulders
+  EXPECT_NEAR(model.Shape(1.11) / top, 1.0, 0.1);
+  // 0.1 beyond each shoulder: about e^-10 on the left, e^-3.3 on the right.
+  EXPECT_NEAR(model.Shape(0.9) / std::exp(-10.0), 1.0, 1e-3);
+  EXPECT_NEAR(model.Shape(1.3) / std::exp(-0.1 / 0.03), 1.0, 0.05);
 }
 
 TEST(TwoSidedModelTest, DensityIntegratesToOne) {

@@ -1,0 +1,129 @@
+#include "core/pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/core/test_sites.h"
+
+namespace rttloc::core {
+namespace {
+
+using testing::Mac;
+using testing::MakeAp;
+
+Site SquareSite() {
+  Site site = testing::OpenSite(20, 20);
+  site.aps = {MakeAp("a", 0, 0, 2.5, {"aa:00:00:00:00:01"}),
+              MakeAp("b", 20, 0, 2.5, {"aa:00:00:00:00:02"}),
+              MakeAp("c", 20, 20, 2.5, {"aa:00:00:00:00:03"}),
+              MakeAp("d", 0, 20, 2.5, {"aa:00:00:00:00:04"})};
+  return site;
+}
+
+// Ranges at `ratio` times the true distance, or at the one-sided model's mean when ratio is 0.
+RangeEvent RangesFrom(const Site& site, const Eigen::Vector3d& device, double t_s, RangingMode mode,
+                      double ratio, double offset_m) {
+  RangeEvent event;
+  event.t_s = t_s;
+  for (const SiteAp& ap : site.aps) {
+    RangeResult result;
+    result.bssid = ap.bssids[0];
+    result.status = RangeStatus::kSuccess;
+    result.mode = mode;
+    result.freq_mhz = 5180;
+    const double distance = (ap.position - device).norm();
+    result.dist_m =
+        offset_m + (ratio > 0 ? ratio * distance : OneSidedMean(OneSidedModelParams{}, distance));
+    event.results.push_back(result);
+  }
+  return event;
+}
+
+TEST(PipelineTest, TwoSidedRangesFromAStillDeviceConvergeOnIt) {
+  const Site site = SquareSite();
+  auto pipeline = Pipeline::Create(site, PipelineOptions{});
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  const Eigen::Vector3d device(7.0, 12.0, 1.2);
+  std::optional<Fix> fix;
+  for (int k = 0; k < 20; ++k) {
+    fix = (*pipeline)->OnRange(RangesFrom(site, device, 0.25 * k, RangingMode::kTwoSided, 1.07, 0));
+  }
+  ASSERT_TRUE(fix.has_value());
+  EXPECT_DOUBLE_EQ(fix->t_s, 4.75);
+  EXPECT_LT((fix->position_m - device.head<2>()).norm(), 0.5);
+  EXPECT_LT(fix->accuracy_m, 1.5);
+  EXPECT_EQ(fix->used.size(), 4u);
+  EXPECT_EQ((*pipeline)->counters().used, 80u);
+}
+
+TEST(PipelineTest, OneSidedRangesNeedAnOffsetAndUseTheSitesOffsets) {
+  Site site = SquareSite();
+  const Eigen::Vector3d device(14.0, 5.0, 1.2);
+  {
+    auto pipeline = Pipeline::Create(site, PipelineOptions{});
+    auto fix =
+        (*pipeline)->OnRange(RangesFrom(site, device, 0.0, RangingMode::kOneSided, 0.0, 2600));
+    EXPECT_FALSE(fix.has_value());
+    EXPECT_EQ((*pipeline)->counters().no_offset, 4u);
+  }
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  auto pipeline = Pipeline::Create(site, PipelineOptions{});
+  std::optional<Fix> fix;
+  for (int k = 0; k < 40; ++k) {
+    fix =
+        (*pipeline)->OnRange(RangesFrom(site, device, 0.25 * k, RangingMode::kOneSided, 0.0, 2600));
+  }
+  ASSERT_TRUE(fix.has_value());
+  EXPECT_EQ((*pipeline)->counters().no_offset, 0u);
+  EXPECT_LT((fix->position_m - device.head<2>()).norm(), 1.0);
+  EXPECT_DOUBLE_EQ(*(*pipeline)->OffsetFor(Mac("aa:00:00:00:00:09"), 5200, RangingMode::kOneSided),
+                   2600.0);
+  EXPECT_FALSE((*pipeline)->OffsetFor(Mac("aa:00:00:00:00:09"), 2412, RangingMode::kOneSided));
+  EXPECT_DOUBLE_EQ(*(*pipeline)->OffsetFor(Mac("bb:00:00:00:00:09"), 2412, RangingMode::kTwoSided),
+                   0.0);
+}
+
+TEST(PipelineTest, FailuresAndStrangersAreCountedNotUsed) {
+  const Site site = SquareSite();
+  auto pipeline = Pipeline::Create(site, PipelineOptions{});
+  RangeEvent event;
+  event.t_s = 1.0;
+  RangeResult silent;
+  silent.bssid = Mac("aa:00:00:00:00:01");
+  silent.status = RangeStatus::kNoResponse;
+  RangeResult stranger = silent;
+  stranger.bssid = Mac("cc:00:00:00:00:01");
+  stranger.status = RangeStatus::kSuccess;
+  stranger.dist_m = 5.0;
+  event.results = {silent, stranger};
+  EXPECT_FALSE((*pipeline)->OnRange(event).has_value());
+  EXPECT_EQ((*pipeline)->counters().failures, 1u);
+  EXPECT_EQ((*pipeline)->counters().not_in_site, 1u);
+}
+
+TEST(PipelineTest, RequestsGoToHeardApsOnly) {
+  const Site site = SquareSite();
+  auto pipeline = Pipeline::Create(site, PipelineOptions{});
+  RadioCapabilities capabilities;
+  EXPECT_TRUE((*pipeline)->NextRequest(0.0, capabilities).targets.empty());
+  ScanEvent scan;
+  scan.t_s = 0.5;
+  scan.bss = {{Mac("aa:00:00:00:00:03"), 5180, -55.0, "", true, 80}};
+  (*pipeline)->OnScan(scan);
+  const RangeRequest request = (*pipeline)->NextRequest(1.0, capabilities);
+  ASSERT_EQ(request.targets.size(), 1u);
+  EXPECT_EQ(request.targets[0].mode, RangingMode::kTwoSided);
+  EXPECT_EQ(request.burst_size, 2);
+}
+
+TEST(PipelineTest, RejectsBadOptions) {
+  PipelineOptions options;
+  options.burst_size = 0;
+  EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value());
+  options = PipelineOptions{};
+  options.motion.speed_mps = -1;
+  EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value());
+}
+
+}  // namespace
+}  // namespace rttloc::core
