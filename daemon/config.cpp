@@ -1,0 +1,248 @@
+#include "daemon/config.h"
+
+#include <ini.h>
+
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <set>
+#include <vector>
+
+#include "core/file_io.h"
+
+namespace rttloc::daemon {
+namespace {
+
+using core::ErrorCode;
+using core::MakeError;
+using core::Result;
+
+Result<double> ParseDouble(std::string_view text) {
+  double value = 0.0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || !std::isfinite(value)) {
+    return MakeError(ErrorCode::kParse, "'" + std::string(text) + "' is not a number");
+  }
+  return value;
+}
+
+Result<long long> ParseInteger(std::string_view text) {
+  long long value = 0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end) {
+    return MakeError(ErrorCode::kParse, "'" + std::string(text) + "' is not an integer");
+  }
+  return value;
+}
+
+std::string FormatDouble(double value) {
+  char buffer[64];
+  auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
+  return std::string(buffer, ec == std::errc() ? ptr : buffer);
+}
+
+// One configuration key: where it lives in Config, how to parse and print it.
+struct Key {
+  const char* section;
+  const char* name;
+  std::function<Result<void>(Config&, std::string_view)> parse;
+  std::function<std::string(const Config&)> format;
+};
+
+Key DoubleKey(const char* section, const char* name, double min, double max,
+              std::function<double&(Config&)> field) {
+  return Key{section, name,
+             [=](Config& config, std::string_view text) -> Result<void> {
+               RTTLOC_ASSIGN_OR_RETURN(double value, ParseDouble(text));
+               if (value < min || value > max) {
+                 return MakeError(ErrorCode::kInvalidArgument,
+                                  "'" + std::string(text) + "' is outside " + FormatDouble(min) +
+                                      ".." + FormatDouble(max));
+               }
+               field(config) = value;
+               return core::Ok();
+             },
+             [=](const Config& config) { return FormatDouble(field(const_cast<Config&>(config))); }};
+}
+
+template <typename Int>
+Key IntegerKey(const char* section, const char* name, long long min, long long max,
+               std::function<Int&(Config&)> field) {
+  return Key{section, name,
+             [=](Config& config, std::string_view text) -> Result<void> {
+               RTTLOC_ASSIGN_OR_RETURN(long long value, ParseInteger(text));
+               if (value < min || value > max) {
+                 return MakeError(ErrorCode::kInvalidArgument, "'" + std::string(text) +
+                                                                   "' is outside " +
+                                                                   std::to_string(min) + ".." +
+                                                                   std::to_string(max));
+               }
+               field(config) = static_cast<Int>(value);
+               return core::Ok();
+             },
+             [=](const Config& config) {
+               return std::to_string(field(const_cast<Config&>(config)));
+             }};
+}
+
+const std::vector<Key>& Keys() {
+  static const std::vector<Key> keys = [] {
+    using core::EstimatePoint;
+    std::vector<Key> k;
+    k.push_back(DoubleKey("Grid", "CellMeters", 0.05, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.grid.cell_m; }));
+    k.push_back(DoubleKey("Grid", "DeviceHeightMeters", 0.0, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.grid.device_height_m; }));
+    k.push_back(IntegerKey<size_t>("Grid", "MaxCells", 1, 100'000'000,
+                                   [](Config& c) -> size_t& { return c.pipeline.grid.max_cells; }));
+    k.push_back(DoubleKey("Ranging", "RateHz", 0.01, 100.0,
+                          [](Config& c) -> double& { return c.locator.rate_hz; }));
+    k.push_back(IntegerKey<int>("Ranging", "MaxTargets", 1, 64,
+                                [](Config& c) -> int& { return c.pipeline.selection.max_targets; }));
+    k.push_back(IntegerKey<int>("Ranging", "BurstSize", 1, 31,
+                                [](Config& c) -> int& { return c.pipeline.burst_size; }));
+    k.push_back(DoubleKey("Scan", "IntervalSec", 0.5, 3600.0,
+                          [](Config& c) -> double& { return c.locator.scan_interval_s; }));
+    k.push_back(Key{"Selection", "Strategy",
+                    [](Config& c, std::string_view text) -> Result<void> {
+                      RTTLOC_ASSIGN_OR_RETURN(c.pipeline.selection.strategy,
+                                              core::ParseSelectionStrategy(text));
+                      return core::Ok();
+                    },
+                    [](const Config& c) {
+                      return std::string(
+                          core::SelectionStrategyName(c.pipeline.selection.strategy));
+                    }});
+    k.push_back(DoubleKey("Selection", "KeepAliveSec", 0.0, 3600.0,
+                          [](Config& c) -> double& { return c.pipeline.selection.keep_alive_s; }));
+    k.push_back(DoubleKey("Motion", "SpeedMetersPerSec", 0.0, 50.0,
+                          [](Config& c) -> double& { return c.pipeline.motion.speed_mps; }));
+    k.push_back(DoubleKey("Motion", "HeadingPersistenceSec", 0.0, 60.0, [](Config& c) -> double& {
+      return c.pipeline.motion.heading_persistence_s;
+    }));
+    k.push_back(DoubleKey("Motion", "LevelChangePerSec", 0.0, 1.0, [](Config& c) -> double& {
+      return c.pipeline.motion.level_change_per_s;
+    }));
+    k.push_back(DoubleKey("Motion", "RelocalizePerSec", 0.0, 1.0, [](Config& c) -> double& {
+      return c.pipeline.motion.relocalize_per_s;
+    }));
+    k.push_back(DoubleKey("Model", "RateStepMeters", 0.01, 1.0,
+                          [](Config& c) -> double& { return c.pipeline.rate_step_m; }));
+    k.push_back(DoubleKey("Model", "OutlierWeight", 0.0, 0.99, [](Config& c) -> double& {
+      return c.pipeline.one_sided.outliers.weight;
+    }));
+    k.push_back(DoubleKey("Model", "OutlierSpanMeters", 1.0, 10000.0, [](Config& c) -> double& {
+      return c.pipeline.one_sided.outliers.span_m;
+    }));
+    k.push_back(DoubleKey("Model", "OneSidedX0Meters", 0.0, 100.0,
+                          [](Config& c) -> double& { return c.pipeline.one_sided.x0_m; }));
+    k.push_back(DoubleKey("Model", "OneSidedAlphaPerMeter", 1e-4, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.one_sided.alpha_per_m; }));
+    k.push_back(DoubleKey("Model", "OneSidedAmplitude", 0.0, 100.0,
+                          [](Config& c) -> double& { return c.pipeline.one_sided.amplitude; }));
+    k.push_back(DoubleKey("Model", "OneSidedSigma0Meters", 0.01, 100.0,
+                          [](Config& c) -> double& { return c.pipeline.one_sided.sigma0_m; }));
+    k.push_back(DoubleKey("Model", "OneSidedSigmaSlope", 0.0, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.one_sided.sigma_slope; }));
+    k.push_back(DoubleKey("Model", "OneSidedBetaPerMeter", 0.0, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.one_sided.beta_per_m; }));
+    k.push_back(DoubleKey("Model", "TwoSidedRatioLeft", 0.1, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.two_sided.ratio_left; }));
+    k.push_back(DoubleKey("Model", "TwoSidedWidthLeft", 1e-4, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.two_sided.width_left; }));
+    k.push_back(DoubleKey("Model", "TwoSidedRatioRight", 0.1, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.two_sided.ratio_right; }));
+    k.push_back(DoubleKey("Model", "TwoSidedWidthRight", 1e-4, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.two_sided.width_right; }));
+    k.push_back(DoubleKey("Model", "TwoSidedSoftMeters", 0.0, 100.0,
+                          [](Config& c) -> double& { return c.pipeline.two_sided.soft_m; }));
+    k.push_back(Key{"Estimate", "Point",
+                    [](Config& c, std::string_view text) -> Result<void> {
+                      if (text == "mean") {
+                        c.pipeline.point = EstimatePoint::kMean;
+                      } else if (text == "mode") {
+                        c.pipeline.point = EstimatePoint::kMode;
+                      } else {
+                        return MakeError(ErrorCode::kInvalidArgument,
+                                         "'" + std::string(text) + "' is not mean or mode");
+                      }
+                      return core::Ok();
+                    },
+                    [](const Config& c) {
+                      return std::string(c.pipeline.point == EstimatePoint::kMean ? "mean"
+                                                                                  : "mode");
+                    }});
+    return k;
+  }();
+  return keys;
+}
+
+// The two-sided model shares the outlier floor with the one-sided model: one key sets both.
+void ShareOutlierFloor(Config& config) {
+  config.pipeline.two_sided.outliers = config.pipeline.one_sided.outliers;
+}
+
+struct ParseState {
+  Config config;
+  std::set<std::pair<std::string, std::string>> seen;
+  std::optional<core::Error> error;  // the first one
+};
+
+int Handle(void* user, const char* section, const char* name, const char* value) {
+  auto* state = static_cast<ParseState*>(user);
+  if (state->error) return 0;
+  auto fail = [&](const std::string& message) {
+    state->error = MakeError(ErrorCode::kInvalidArgument, message);
+    return 0;
+  };
+  const std::string where = std::string("[") + section + "] " + name;
+  for (const Key& key : Keys()) {
+    if (key.section != std::string_view(section) || key.name != std::string_view(name)) continue;
+    if (!state->seen.emplace(section, name).second) return fail(where + ": set twice");
+    auto parsed = key.parse(state->config, value);
+    if (!parsed) return fail(where + ": " + parsed.error().message);
+    return 1;
+  }
+  for (const Key& key : Keys()) {
+    if (key.section == std::string_view(section)) return fail(where + ": unknown key");
+  }
+  return fail(where + ": unknown section [" + section + "]");
+}
+
+}  // namespace
+
+Result<Config> ParseConfig(std::string_view text, const std::string& source) {
+  ParseState state;
+  const std::string copy(text);  // inih needs a terminated string
+  const int line = ini_parse_string(copy.c_str(), Handle, &state);
+  if (line != 0 || state.error) {
+    const std::string message =
+        state.error ? state.error->message : "malformed line (want Key=Value or [Section])";
+    return MakeError(ErrorCode::kParse, source + ":" + std::to_string(line) + ": " + message);
+  }
+  ShareOutlierFloor(state.config);
+  auto valid = state.config.pipeline.Validate();
+  if (!valid) return MakeError(ErrorCode::kInvalidArgument, source + ": " + valid.error().message);
+  auto locator_valid = state.config.locator.Validate();
+  if (!locator_valid) {
+    return MakeError(ErrorCode::kInvalidArgument, source + ": " + locator_valid.error().message);
+  }
+  return state.config;
+}
+
+Result<Config> LoadConfig(const std::filesystem::path& path) {
+  RTTLOC_ASSIGN_OR_RETURN(std::string text, core::ReadFileText(path));
+  return ParseConfig(text, path.string());
+}
+
+std::string FormatConfig(const Config& config) {
+  std::string text;
+  for (const Key& key : Keys()) {
+    text += std::string("[") + key.section + "] " + key.name + "=" + key.format(config) + "\n";
+  }
+  return text;
+}
+
+}  // namespace rttloc::daemon

@@ -1,0 +1,84 @@
+#include "daemon/config.h"
+
+#include <gtest/gtest.h>
+
+#include <regex>
+#include <sstream>
+
+#include "core/file_io.h"
+
+namespace rttloc::daemon {
+namespace {
+
+const std::string kShipped = std::string(RTTLOC_SOURCE_DIR) + "/etc/rttlocd.conf";
+
+TEST(ConfigTest, ShippedFileParsesToTheBuiltInDefaults) {
+  auto config = LoadConfig(kShipped);
+  ASSERT_TRUE(config.has_value()) << config.error().ToString();
+  EXPECT_EQ(FormatConfig(*config), FormatConfig(Config{}));
+}
+
+TEST(ConfigTest, EveryKeyIsDocumentedWithItsTrueDefault) {
+  auto text = core::ReadFileText(kShipped);
+  ASSERT_TRUE(text.has_value());
+  // Uncomment every "#Key=value" line: the documented values must be the defaults.
+  const std::string uncommented =
+      std::regex_replace(*text, std::regex("^#([A-Za-z0-9]+=)", std::regex::multiline), "$1");
+  auto config = ParseConfig(uncommented, "uncommented");
+  ASSERT_TRUE(config.has_value()) << config.error().ToString();
+  EXPECT_EQ(FormatConfig(*config), FormatConfig(Config{}));
+  // ... and every key the daemon knows is in the file.
+  std::istringstream keys(FormatConfig(Config{}));
+  for (std::string line; std::getline(keys, line);) {
+    const std::string key = line.substr(line.find(' ') + 1, line.find('=') - line.find(' ') - 1);
+    EXPECT_NE(uncommented.find("\n" + key + "="), std::string::npos) << key << " is undocumented";
+  }
+}
+
+TEST(ConfigTest, ValuesAreApplied) {
+  auto config = ParseConfig(
+      "[Grid]\nCellMeters=0.25\n[Selection]\nStrategy=rssi\n[Ranging]\nRateHz=2\n"
+      "[Model]\nOutlierWeight=0.05\n[Estimate]\nPoint=mode\n",
+      "x.conf");
+  ASSERT_TRUE(config.has_value()) << config.error().ToString();
+  EXPECT_DOUBLE_EQ(config->pipeline.grid.cell_m, 0.25);
+  EXPECT_EQ(config->pipeline.selection.strategy, core::SelectionStrategy::kRssi);
+  EXPECT_DOUBLE_EQ(config->locator.rate_hz, 2.0);
+  EXPECT_DOUBLE_EQ(config->pipeline.two_sided.outliers.weight, 0.05);  // shared floor
+  EXPECT_EQ(config->pipeline.point, core::EstimatePoint::kMode);
+}
+
+void ExpectRejected(const std::string& text, std::initializer_list<const char*> want) {
+  auto config = ParseConfig(text, "bad.conf");
+  ASSERT_FALSE(config.has_value()) << text;
+  const std::string message = config.error().ToString();
+  for (const char* fragment : want) {
+    EXPECT_NE(message.find(fragment), std::string::npos) << message << " lacks " << fragment;
+  }
+}
+
+TEST(ConfigTest, RejectsBadInputNamingFileLineAndKey) {
+  ExpectRejected("[Grid]\nCellMeter=0.5\n", {"bad.conf:2", "[Grid] CellMeter", "unknown key"});
+  ExpectRejected("[Gird]\nCellMeters=0.5\n", {"bad.conf:2", "unknown section"});
+  ExpectRejected("# top\n[Grid]\nCellMeters=abc\n", {"bad.conf:3", "CellMeters", "not a number"});
+  ExpectRejected("[Grid]\nCellMeters=0.5m\n", {"bad.conf:2", "not a number"});
+  ExpectRejected("[Grid]\nCellMeters=-1\n", {"bad.conf:2", "outside"});
+  ExpectRejected("[Ranging]\nMaxTargets=2.5\n", {"bad.conf:2", "MaxTargets", "integer"});
+  ExpectRejected("[Ranging]\nMaxTargets=0\n", {"bad.conf:2", "outside"});
+  ExpectRejected("[Ranging]\nRateHz=4\nRateHz=5\n", {"bad.conf:3", "set twice"});
+  ExpectRejected("[Selection]\nStrategy=random\n", {"bad.conf:2", "Strategy", "random"});
+  ExpectRejected("[Estimate]\nPoint=median\n", {"bad.conf:2", "Point"});
+  ExpectRejected("[Grid]\nthis is not a key value line\n", {"bad.conf:2", "malformed"});
+  ExpectRejected("[Grid\nCellMeters=0.5\n", {"bad.conf:1"});
+  ExpectRejected("CellMeters=0.5\n", {"bad.conf:1", "unknown section"});
+  ExpectRejected("[Model]\nTwoSidedRatioLeft=2\nTwoSidedRatioRight=1.5\n", {"bad.conf", "ratio"});
+}
+
+TEST(ConfigTest, MissingFileIsNamed) {
+  auto config = LoadConfig("/nonexistent/rttlocd.conf");
+  ASSERT_FALSE(config.has_value());
+  EXPECT_NE(config.error().ToString().find("/nonexistent/rttlocd.conf"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace rttloc::daemon
