@@ -36,15 +36,18 @@ endif()
 # core/: the domain. Pure C++20 + Eigen + nlohmann-json; it cannot see libnl, libsystemd or inih.
 add_library(rttloc_core STATIC
   core/band.cpp
+  core/evaluation.cpp
   core/file_io.cpp
   core/json_reader.cpp
   core/mac.cpp
+  core/multilateration.cpp
   core/observation_model.cpp
   core/offsets.cpp
   core/ranging.cpp
   core/replay.cpp
   core/result.cpp
   core/site.cpp
+  core/svg_map.cpp
 )
 add_library(rttloc::core ALIAS rttloc_core)
 target_include_directories(rttloc_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -18,6 +18,9 @@ rttloc_test(mac_test core/mac_test.cpp LIBS rttloc::core)
 rttloc_test(site_test core/site_test.cpp LIBS rttloc::core)
 rttloc_test(replay_test core/replay_test.cpp LIBS rttloc::core)
 rttloc_test(observation_model_test core/observation_model_test.cpp LIBS rttloc::core)
+rttloc_test(multilateration_test core/multilateration_test.cpp LIBS rttloc::core)
+rttloc_test(evaluation_test core/evaluation_test.cpp LIBS rttloc::core)
+rttloc_test(svg_map_test core/svg_map_test.cpp LIBS rttloc::core)
 
 # core/ must stay pure: no libnl, sd-bus or inih include may appear in it.
 add_test(NAME core_is_pure
