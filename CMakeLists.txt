@@ -35,26 +35,55 @@ endif()
 
 # core/: the domain. Pure C++20 + Eigen + nlohmann-json; it cannot see libnl, libsystemd or inih.
 add_library(rttloc_core STATIC
+  core/ap_table.cpp
   core/band.cpp
+  core/estimate.cpp
   core/evaluation.cpp
   core/file_io.cpp
+  core/grid_map.cpp
+  core/grid_posterior.cpp
+  core/import/csv.cpp
+  core/import/rtt_walks.cpp
   core/json_reader.cpp
+  core/locator.cpp
   core/mac.cpp
   core/multilateration.cpp
   core/observation_model.cpp
   core/offsets.cpp
+  core/pipeline.cpp
   core/ranging.cpp
+  core/rate_vector.cpp
   core/replay.cpp
+  core/replay_radio.cpp
+  core/replay_session.cpp
   core/result.cpp
+  core/selector.cpp
+  core/sim/dense_replay.cpp
+  core/sim/geometry.cpp
+  core/sim/random_field.cpp
+  core/sim/range_model.cpp
+  core/sim/range_stats.cpp
+  core/sim/rng.cpp
+  core/sim/scenario.cpp
+  core/sim/sim_radio.cpp
+  core/sim/sim_world.cpp
+  core/sim/walker.cpp
   core/site.cpp
   core/svg_map.cpp
+  core/transition.cpp
 )
 add_library(rttloc::core ALIAS rttloc_core)
+# The grid update's per-cell loop must vectorise: it is most of the time of an epoch.
+set_source_files_properties(core/grid_posterior.cpp PROPERTIES COMPILE_OPTIONS
+  "-fno-math-errno;-ftree-loop-vectorize;-fvect-cost-model=dynamic")
 target_include_directories(rttloc_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rttloc_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                                   PRIVATE rttloc_flags)
 
-# daemon/: the programs.
+# daemon/: the programs and their wiring. The configuration parser is shared by rttlocd and rttloc.
+add_library(rttloc_config STATIC daemon/config.cpp)
+target_link_libraries(rttloc_config PUBLIC rttloc::core PRIVATE PkgConfig::INIH rttloc_flags)
+
 add_executable(rttloc
   daemon/rttloc_calibrate.cpp
   daemon/rttloc_evaluate.cpp
@@ -63,7 +92,7 @@ add_executable(rttloc
   daemon/rttloc_render.cpp
   daemon/rttloc_simulate.cpp
 )
-target_link_libraries(rttloc PRIVATE rttloc::core CLI11::CLI11 rttloc_flags)
+target_link_libraries(rttloc PRIVATE rttloc::core rttloc_config CLI11::CLI11 rttloc_flags)
 install(TARGETS rttloc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(RTTLOC_BUILD_TESTS)

@@ -5,6 +5,26 @@
 
 namespace rttloc::core {
 
+std::string_view PositionMethodName(PositionMethod method) {
+  switch (method) {
+    case PositionMethod::kGrid:
+      return "grid";
+    case PositionMethod::kWls:
+      return "wls";
+    case PositionMethod::kLs:
+      return "ls";
+  }
+  return "?";
+}
+
+Result<PositionMethod> ParsePositionMethod(std::string_view name) {
+  for (PositionMethod method : {PositionMethod::kGrid, PositionMethod::kWls, PositionMethod::kLs}) {
+    if (PositionMethodName(method) == name) return method;
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "unknown method '" + std::string(name) + "' (want grid, wls or ls)");
+}
+
 Result<void> PipelineOptions::Validate() const {
   RTTLOC_RETURN_IF_ERROR(grid.Validate());
   RTTLOC_RETURN_IF_ERROR(motion.Validate());
@@ -36,7 +56,11 @@ Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map
       one_sided_(options.one_sided),
       two_sided_(options.two_sided),
       offsets_(site.offsets),
-      aps_(site_) {}
+      aps_(site_) {
+  multilateration_ = OptionsForSite(
+      site_, site_.floors.front().level, options.grid.device_height_m,
+      options.method == PositionMethod::kLs ? RobustLoss::kNone : RobustLoss::kHuber);
+}
 
 void Pipeline::OnScan(const ScanEvent& event) { aps_.OnScan(event); }
 
@@ -75,13 +99,18 @@ double Pipeline::MaxDistanceTo(const Eigen::Vector3d& ap_m) const {
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
+Eigen::Vector3d Pipeline::ApPosition(const ApRecord& record) const {
+  const SiteAp& ap = site_.aps[record.ap_index];
+  return {ap.position.x(), ap.position.y(), site_.AbsoluteZ(ap.level, ap.position.z())};
+}
+
 std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
   // Late events (t before the last one) are applied without going back in time.
   const double dt_s = last_time_s_ ? std::max(0.0, event.t_s - *last_time_s_) : 0.0;
   last_time_s_ = std::max(event.t_s, last_time_s_.value_or(event.t_s));
-  transition_.Predict(posterior_, dt_s);
 
   rates_.clear();
+  observations_.clear();
   std::vector<MacAddress> used;
   for (const RangeResult& result : event.results) {
     ++counters_.results;
@@ -100,31 +129,68 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
       ++counters_.no_offset;
       continue;
     }
-    const SiteAp& ap = site_.aps[record->ap_index];
-    const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
-                               site_.AbsoluteZ(ap.level, ap.position.z()));
-    const ObservationModel& model = result.mode == RangingMode::kOneSided
-                                        ? static_cast<const ObservationModel&>(one_sided_)
-                                        : two_sided_;
-    rates_.push_back(BuildRateVector(model, result.dist_m - *offset, ap_m, MaxDistanceTo(ap_m),
-                                     options_.rate_step_m));
+    const Eigen::Vector3d ap_m = ApPosition(*record);
+    const double corrected_m = result.dist_m - *offset;
+    if (options_.method == PositionMethod::kGrid) {
+      const ObservationModel& model = result.mode == RangingMode::kOneSided
+                                          ? static_cast<const ObservationModel&>(one_sided_)
+                                          : two_sided_;
+      rates_.push_back(
+          BuildRateVector(model, corrected_m, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m));
+    } else {
+      // Weights as a user would set them: the reported spread, floored at what the mode can do
+      // (one-sided: the paper's sigma at that range).
+      const double floor_m = result.mode == RangingMode::kOneSided
+                                 ? OneSidedSigma(options_.one_sided, corrected_m)
+                                 : 0.5;
+      observations_.push_back(
+          {ap_m, corrected_m, std::max(floor_m, result.dist_sd_m.value_or(0.0))});
+    }
     used.push_back(result.bssid);
     ++counters_.used;
   }
+  std::optional<Fix> fix = options_.method == PositionMethod::kGrid
+                               ? GridFix(event.t_s, dt_s)
+                               : MultilaterationFixAt(event.t_s);
+  if (!fix) return std::nullopt;
+  fix->used = std::move(used);
+  last_fix_ = fix;
+  return fix;
+}
+
+std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
+  transition_.Predict(posterior_, dt_s);
   if (rates_.empty()) return std::nullopt;
   const GridPosterior::UpdateStats stats = posterior_.Update(rates_);
   if (stats.reset) ++counters_.posterior_resets;
-
   Fix fix;
-  fix.t_s = event.t_s;
+  fix.t_s = t_s;
   fix.estimate = estimator_.Compute(posterior_);
   fix.position_m =
       options_.point == EstimatePoint::kMean ? fix.estimate.mean_m : fix.estimate.mode_m;
   fix.z_m = fix.estimate.z_m;
   fix.level = fix.estimate.level;
   fix.accuracy_m = fix.estimate.accuracy_m;
-  fix.used = std::move(used);
-  last_fix_ = fix;
+  return fix;
+}
+
+std::optional<Fix> Pipeline::MultilaterationFixAt(double t_s) {
+  std::optional<Eigen::Vector2d> guess;
+  if (last_fix_) guess = last_fix_->position_m;
+  auto solved = Multilaterate(observations_, guess, multilateration_);
+  if (!solved) return std::nullopt;  // fewer than 3 ranges, or degenerate geometry
+  Fix fix;
+  fix.t_s = t_s;
+  fix.position_m = solved->position_m;
+  fix.level = site_.floors.front().level;
+  fix.z_m = multilateration_.device_z_m;
+  // 68% radius of an isotropic 2-D Gaussian with the covariance's mean variance: 1.51 sigma.
+  fix.accuracy_m = 1.51 * std::sqrt(std::max(0.0, solved->covariance_m2.trace() / 2.0));
+  fix.estimate.mean_m = fix.estimate.mode_m = fix.position_m;
+  fix.estimate.covariance_m2 = solved->covariance_m2;
+  fix.estimate.level = fix.level;
+  fix.estimate.z_m = fix.z_m;
+  fix.estimate.accuracy_m = fix.accuracy_m;
   return fix;
 }
 

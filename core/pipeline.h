@@ -14,6 +14,7 @@
 #include "core/estimate.h"
 #include "core/grid_map.h"
 #include "core/grid_posterior.h"
+#include "core/multilateration.h"
 #include "core/observation_model.h"
 #include "core/offsets.h"
 #include "core/radio.h"
@@ -25,6 +26,14 @@ namespace rttloc::core {
 
 enum class EstimatePoint { kMean, kMode };
 
+// How ranges become a position: the Bayesian grid (ours), or the per-epoch baselines a user would
+// otherwise write: robust weighted least squares (Huber) or plain least squares on the
+// offset-corrected ranges (core/multilateration.h). The baselines keep everything else (offsets,
+// AP selection, timing) the same, so comparisons are side by side.
+enum class PositionMethod { kGrid, kWls, kLs };
+std::string_view PositionMethodName(PositionMethod method);  // "grid", "wls", "ls"
+Result<PositionMethod> ParsePositionMethod(std::string_view name);
+
 struct PipelineOptions {
   GridOptions grid;
   MotionOptions motion;
@@ -34,6 +43,7 @@ struct PipelineOptions {
   double rate_step_m = 0.1;  // spacing of the rate vectors' distances
   int burst_size = 2;
   EstimatePoint point = EstimatePoint::kMean;
+  PositionMethod method = PositionMethod::kGrid;
 
   Result<void> Validate() const;
 };
@@ -81,6 +91,11 @@ class Pipeline {
  private:
   Pipeline(const Site& site, const PipelineOptions& options, GridMap map);
   double MaxDistanceTo(const Eigen::Vector3d& ap_m) const;
+  Eigen::Vector3d ApPosition(const ApRecord& record) const;  // absolute
+  // The grid's predict + update + estimate for one epoch's usable ranges.
+  std::optional<Fix> GridFix(double t_s, double dt_s);
+  // The least-squares baselines' fix for one epoch.
+  std::optional<Fix> MultilaterationFixAt(double t_s);
 
   Site site_;
   PipelineOptions options_;
@@ -96,6 +111,8 @@ class Pipeline {
   std::optional<Fix> last_fix_;
   PipelineCounters counters_;
   std::vector<RateVector> rates_;
+  std::vector<RangeObservation> observations_;
+  MultilaterationOptions multilateration_;
 };
 
 }  // namespace rttloc::core

@@ -1,16 +1,156 @@
-// rttloc evaluate (stub until implemented).
+// rttloc evaluate: runs the daemon's pipeline on replays on a virtual clock and reports the
+// horizontal error against the replays' truth lines (DESIGN.md sec. 5).
+#include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
 
+#include "core/evaluation.h"
+#include "core/replay.h"
+#include "core/replay_session.h"
+#include "core/site.h"
+#include "daemon/config.h"
 #include "daemon/rttloc_commands.h"
 
 namespace rttloc::daemon {
+namespace {
+
+struct EvaluateArgs {
+  std::string site;
+  std::vector<std::string> replays;
+  std::string config;
+  std::string method = "grid";
+  bool json = false;
+  std::string trace;
+};
+
+double SteadyMs() {
+  using Clock = std::chrono::steady_clock;
+  return std::chrono::duration<double, std::milli>(Clock::now().time_since_epoch()).count();
+}
+
+void PrintRow(const char* name, const core::ErrorStats& error, const core::LatencyStats& update) {
+  std::printf("%-28s %7zu %8.2f %8.2f %8.2f %8.2f %8.2f %9.3f %9.3f\n", name, error.count,
+              error.median, error.p90, error.p95, error.rms, error.max, update.median, update.p99);
+}
+
+int Run(const EvaluateArgs& args) {
+  Config config;
+  if (!args.config.empty()) {
+    auto loaded = LoadConfig(args.config);
+    if (!loaded) {
+      std::fprintf(stderr, "rttloc evaluate: %s\n", loaded.error().ToString().c_str());
+      return 1;
+    }
+    config = *loaded;
+  }
+  auto method = core::ParsePositionMethod(args.method);
+  if (!method) {
+    std::fprintf(stderr, "rttloc evaluate: --method: %s\n", method.error().message.c_str());
+    return 1;
+  }
+  config.pipeline.method = *method;
+  auto site = core::LoadSite(args.site);
+  if (!site) {
+    std::fprintf(stderr, "rttloc evaluate: %s\n", site.error().ToString().c_str());
+    return 1;
+  }
+  std::ofstream trace;
+  if (!args.trace.empty()) {
+    trace.open(args.trace);
+    if (!trace) {
+      std::fprintf(stderr, "rttloc evaluate: %s: cannot create\n", args.trace.c_str());
+      return 1;
+    }
+  }
+
+  std::vector<double> all_errors, all_updates;
+  nlohmann::json per_replay = nlohmann::json::array();
+  if (!args.json) {
+    std::printf("%-28s %7s %8s %8s %8s %8s %8s %9s %9s\n", "replay", "fixes", "median", "p90",
+                "p95", "rms", "max", "upd_med", "upd_p99");
+  }
+  for (const std::string& path : args.replays) {
+    auto replay = core::LoadReplay(path);
+    if (!replay) {
+      std::fprintf(stderr, "rttloc evaluate: %s\n", replay.error().ToString().c_str());
+      return 1;
+    }
+    if (replay->truth.empty()) {
+      std::fprintf(stderr, "rttloc evaluate: %s: no truth lines to evaluate against\n",
+                   path.c_str());
+      return 1;
+    }
+    auto session = core::ReplaySession::Create(*site, std::move(*replay), config.pipeline,
+                                               config.locator, SteadyMs);
+    if (!session) {
+      std::fprintf(stderr, "rttloc evaluate: %s\n", session.error().ToString().c_str());
+      return 1;
+    }
+    (*session)->RunToEnd();
+    for (const core::Error& error : (*session)->radio_errors()) {
+      std::fprintf(stderr, "rttloc evaluate: %s: %s\n", path.c_str(), error.ToString().c_str());
+    }
+    const std::vector<double> errors = (*session)->Errors();
+    const core::ErrorStats error_stats = core::ComputeErrorStats(errors);
+    const core::LatencyStats update_stats = core::ComputeLatencyStats((*session)->update_ms());
+    all_errors.insert(all_errors.end(), errors.begin(), errors.end());
+    all_updates.insert(all_updates.end(), (*session)->update_ms().begin(),
+                       (*session)->update_ms().end());
+    nlohmann::json item = core::EvaluationJson(error_stats, update_stats);
+    item["replay"] = path;
+    per_replay.push_back(item);
+    if (!args.json) {
+      const std::string name = std::filesystem::path(path).filename().string();
+      PrintRow(name.c_str(), error_stats, update_stats);
+    }
+    if (trace) {
+      for (const core::ScoredFix& scored : (*session)->fixes()) {
+        nlohmann::json line = {{"replay", path},
+                               {"t", scored.fix.t_s},
+                               {"x", scored.fix.position_m.x()},
+                               {"y", scored.fix.position_m.y()},
+                               {"level", scored.fix.level},
+                               {"accuracy_m", scored.fix.accuracy_m},
+                               {"used", scored.fix.used.size()}};
+        if (scored.truth) {
+          line["truth"] = {scored.truth->position.x(), scored.truth->position.y()};
+          line["error_m"] = scored.error_m;
+        }
+        trace << line.dump() << '\n';
+      }
+    }
+  }
+  const core::ErrorStats total = core::ComputeErrorStats(all_errors);
+  const core::LatencyStats total_updates = core::ComputeLatencyStats(all_updates);
+  if (args.json) {
+    nlohmann::json out = core::EvaluationJson(total, total_updates);
+    out["method"] = args.method;
+    out["replays"] = per_replay;
+    std::printf("%s\n", out.dump(1).c_str());
+  } else {
+    PrintRow("all", total, total_updates);
+  }
+  return 0;
+}
+
+}  // namespace
 
 void RegisterEvaluate(CLI::App& app) {
-  CLI::App* command = app.add_subcommand("evaluate", "not implemented yet");
-  command->callback([]() {
-    std::fprintf(stderr, "rttloc evaluate: not implemented yet\n");
-    CommandStatus() = 2;
-  });
+  auto args = std::make_shared<EvaluateArgs>();
+  CLI::App* command = app.add_subcommand(
+      "evaluate", "run the pipeline on replays and report the error against their truth");
+  command->add_option("--site", args->site, "site file (*.site.json)")->required();
+  command->add_option("--replay", args->replays, "replay files (*.replay.jsonl)")
+      ->required()
+      ->expected(1, -1);
+  command->add_option("--config", args->config, "rttlocd.conf to take the engine settings from");
+  command->add_option("--method", args->method, "grid (the Bayesian grid), wls or ls (baselines)")
+      ->check(CLI::IsMember({"grid", "wls", "ls"}));
+  command->add_flag("--json", args->json, "print one JSON object instead of a table");
+  command->add_option("--trace", args->trace, "write every fix as a JSON line to this file");
+  command->callback([args]() { CommandStatus() = Run(*args); });
 }
 
 }  // namespace rttloc::daemon
