@@ -1,0 +1,140 @@
+#include "core/sim/geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace rttloc::core {
+namespace {
+
+double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+bool BoxesOverlap(const Eigen::Vector2d& a_min, const Eigen::Vector2d& a_max,
+                  const Eigen::Vector2d& b_min, const Eigen::Vector2d& b_max) {
+  return a_min.x() <= b_max.x() && b_min.x() <= a_max.x() && a_min.y() <= b_max.y() &&
+         b_min.y() <= a_max.y();
+}
+
+}  // namespace
+
+bool PointInPolygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& point) {
+  bool inside = false;
+  const size_t n = polygon.size();
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Eigen::Vector2d& a = polygon[i];
+    const Eigen::Vector2d& b = polygon[j];
+    if ((a.y() > point.y()) != (b.y() > point.y())) {
+      const double x_at = a.x() + (point.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      if (point.x() < x_at) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+bool SegmentsCross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                   const Eigen::Vector2d& d) {
+  const Eigen::Vector2d r = b - a;
+  const Eigen::Vector2d s = d - c;
+  const double denominator = Cross2(r, s);
+  if (std::fabs(denominator) < 1e-12) return false;  // parallel: grazing does not count
+  const Eigen::Vector2d ac = c - a;
+  const double t = Cross2(ac, s) / denominator;
+  const double u = Cross2(ac, r) / denominator;
+  return t > 0.0 && t < 1.0 && u >= 0.0 && u < 1.0;
+}
+
+double DistanceToSegment(const Eigen::Vector2d& point, const Eigen::Vector2d& a,
+                         const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double length2 = ab.squaredNorm();
+  double t = length2 > 0.0 ? (point - a).dot(ab) / length2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return (a + t * ab - point).norm();
+}
+
+ObstacleIndex::ObstacleIndex(const Site& site, int level) {
+  for (const Obstacle& obstacle : site.obstacles) {
+    if (obstacle.level != level || obstacle.polygon.size() < 3) continue;
+    Polygon polygon;
+    polygon.points = obstacle.polygon;
+    polygon.min = polygon.max = obstacle.polygon.front();
+    for (const auto& p : obstacle.polygon) {
+      polygon.min = polygon.min.cwiseMin(p);
+      polygon.max = polygon.max.cwiseMax(p);
+    }
+    int kind = KindIndex(obstacle.kind);
+    if (kind < 0) {
+      kind = static_cast<int>(kinds_.size());
+      kinds_.push_back(obstacle.kind);
+    }
+    polygon.kind = kind;
+    polygons_.push_back(std::move(polygon));
+  }
+  for (const Wall& wall : site.walls) {
+    if (wall.level == level) walls_.emplace_back(wall.from, wall.to);
+  }
+}
+
+int ObstacleIndex::KindIndex(const std::string& kind) const {
+  for (size_t i = 0; i < kinds_.size(); ++i) {
+    if (kinds_[i] == kind) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+bool ObstacleIndex::InsideObstacle(const Eigen::Vector2d& point) const {
+  for (const Polygon& polygon : polygons_) {
+    if (point.x() < polygon.min.x() || point.x() > polygon.max.x() || point.y() < polygon.min.y() ||
+        point.y() > polygon.max.y()) {
+      continue;
+    }
+    if (PointInPolygon(polygon.points, point)) return true;
+  }
+  return false;
+}
+
+double ObstacleIndex::ClearanceM(const Eigen::Vector2d& point) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Polygon& polygon : polygons_) {
+    const size_t n = polygon.points.size();
+    for (size_t i = 0, j = n - 1; i < n; j = i++) {
+      best = std::min(best, DistanceToSegment(point, polygon.points[j], polygon.points[i]));
+    }
+  }
+  for (const auto& [from, to] : walls_) best = std::min(best, DistanceToSegment(point, from, to));
+  return best;
+}
+
+Crossings ObstacleIndex::Cross(const Eigen::Vector2d& from, const Eigen::Vector2d& to) const {
+  Crossings crossings;
+  crossings.obstacle_edges.assign(kinds_.size(), 0);
+  const Eigen::Vector2d box_min = from.cwiseMin(to);
+  const Eigen::Vector2d box_max = from.cwiseMax(to);
+  for (const Polygon& polygon : polygons_) {
+    if (!BoxesOverlap(box_min, box_max, polygon.min, polygon.max)) continue;
+    const size_t n = polygon.points.size();
+    int edges = 0;
+    for (size_t i = 0, j = n - 1; i < n; j = i++) {
+      if (SegmentsCross(from, to, polygon.points[j], polygon.points[i])) ++edges;
+    }
+    crossings.obstacle_edges[polygon.kind] += edges;
+  }
+  for (const auto& [a, b] : walls_) {
+    if (SegmentsCross(from, to, a, b)) ++crossings.wall_segments;
+  }
+  return crossings;
+}
+
+bool ObstacleIndex::PathBlocked(const Eigen::Vector2d& from, const Eigen::Vector2d& to) const {
+  if (InsideObstacle(from) || InsideObstacle(to)) return true;
+  const Crossings crossings = Cross(from, to);
+  if (crossings.wall_segments > 0) return true;
+  for (int edges : crossings.obstacle_edges) {
+    if (edges > 0) return true;
+  }
+  return false;
+}
+
+}  // namespace rttloc::core
