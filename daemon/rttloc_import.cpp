@@ -1,16 +1,73 @@
-// rttloc import (stub until implemented).
+// rttloc import: converts public data sets into site and replay files (docs/datasets.md).
+//   rttloc import rtt-walks <venue-folder>... --out <dir>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <vector>
 
+#include "core/import/rtt_walks.h"
 #include "daemon/rttloc_commands.h"
 
 namespace rttloc::daemon {
+namespace {
+
+struct RttWalksArgs {
+  std::vector<std::string> venues;
+  std::string out_dir;
+};
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "rttloc import: %s\n", message.c_str());
+  return 1;
+}
+
+// Imports every venue before writing anything, so bad input leaves no half-written output.
+int RunRttWalks(const RttWalksArgs& args) {
+  std::vector<core::RttWalksVenue> venues;
+  for (const std::string& folder : args.venues) {
+    auto venue = core::ImportRttWalksVenue(folder);
+    if (!venue) return Fail(venue.error().ToString());
+    for (const std::string& warning : venue->warnings) {
+      std::fprintf(stderr, "rttloc import: warning: %s\n", warning.c_str());
+    }
+    venues.push_back(std::move(*venue));
+  }
+  const std::filesystem::path out_dir = args.out_dir;
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) return Fail(out_dir.string() + ": cannot create (" + ec.message() + ")");
+  for (const core::RttWalksVenue& venue : venues) {
+    auto written = core::WriteRttWalksVenue(venue, out_dir);
+    if (!written) return Fail(written.error().ToString());
+    std::string dropped;
+    for (const std::string& id : venue.dropped_aps) dropped += (dropped.empty() ? "" : " ") + id;
+    std::printf("%s: %zu APs kept, %zu dropped%s%s%s; %zu walks, %zu epochs, %zu ranges -> %s\n",
+                venue.name.c_str(), venue.site.aps.size(), venue.dropped_aps.size(),
+                dropped.empty() ? "" : " (", dropped.c_str(), dropped.empty() ? "" : ")",
+                venue.walks.size(), venue.epochs, venue.ranges,
+                (out_dir / venue.site_file).string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace
 
 void RegisterImport(CLI::App& app) {
-  CLI::App* command = app.add_subcommand("import", "not implemented yet");
-  command->callback([]() {
-    std::fprintf(stderr, "rttloc import: not implemented yet\n");
-    CommandStatus() = 2;
-  });
+  CLI::App* command =
+      app.add_subcommand("import", "Convert a public data set into site and replay files");
+  command->require_subcommand(1);
+
+  auto args = std::make_shared<RttWalksArgs>();
+  CLI::App* rtt_walks = command->add_subcommand(
+      "rtt-walks",
+      "The two-sided RTT walks of github.com/haiyaoyu/RTT-Indoor-localization-data-set: each "
+      "venue folder becomes <venue>.site.json and one <venue>-<walk>.replay.jsonl per walk CSV");
+  rtt_walks->add_option("venue", args->venues, "Venue folder(s): AP_idx*.csv and walk CSVs")
+      ->required();
+  rtt_walks->add_option("--out", args->out_dir, "Output folder (created if missing)")->required();
+  rtt_walks->callback([args]() { CommandStatus() = RunRttWalks(*args); });
 }
 
 }  // namespace rttloc::daemon
