@@ -37,6 +37,7 @@ endif()
 add_library(rttloc_core STATIC
   core/ap_table.cpp
   core/band.cpp
+  core/calibration.cpp
   core/estimate.cpp
   core/evaluation.cpp
   core/file_io.cpp
@@ -48,6 +49,7 @@ add_library(rttloc_core STATIC
   core/locator.cpp
   core/mac.cpp
   core/multilateration.cpp
+  core/nelder_mead.cpp
   core/observation_model.cpp
   core/offsets.cpp
   core/pipeline.cpp

@@ -135,8 +135,8 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
       const ObservationModel& model = result.mode == RangingMode::kOneSided
                                           ? static_cast<const ObservationModel&>(one_sided_)
                                           : two_sided_;
-      rates_.push_back(
-          BuildRateVector(model, corrected_m, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m));
+      rates_.push_back(BuildRateVector(model, corrected_m, ap_m, MaxDistanceTo(ap_m),
+                                       options_.rate_step_m, options_.evidence_exponent));
     } else {
       // Weights as a user would set them: the reported spread, floored at what the mode can do
       // (one-sided: the paper's sigma at that range).

@@ -40,7 +40,8 @@ struct PipelineOptions {
   SelectionOptions selection;
   OneSidedModelParams one_sided;
   TwoSidedModelParams two_sided;
-  double rate_step_m = 0.1;  // spacing of the rate vectors' distances
+  double rate_step_m = 0.1;        // spacing of the rate vectors' distances
+  double evidence_exponent = 1.0;  // likelihood tempering for correlated range errors
   int burst_size = 2;
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;

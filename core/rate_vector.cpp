@@ -16,7 +16,7 @@ float RateVector::At(double distance_m) const {
 
 RateVector BuildRateVector(const ObservationModel& model, double y_m,
                            const Eigen::Vector3d& ap_position_m, double max_distance_m,
-                           double step_m) {
+                           double step_m, double exponent) {
   RateVector rate;
   rate.ap_position_m = ap_position_m;
   rate.step_m = step_m;
@@ -27,7 +27,12 @@ RateVector BuildRateVector(const ObservationModel& model, double y_m,
   const float peak = *std::max_element(rate.values.begin(), rate.values.end());
   if (peak > 0.0f && std::isfinite(peak)) {
     const float scale = 1.0f / peak;
-    for (float& value : rate.values) value *= scale;
+    if (exponent == 1.0) {
+      for (float& value : rate.values) value *= scale;
+    } else {
+      for (float& value : rate.values)
+        value = std::pow(value * scale, static_cast<float>(exponent));
+    }
   } else {
     std::fill(rate.values.begin(), rate.values.end(), 1.0f);  // no information
   }

@@ -22,9 +22,11 @@ struct RateVector {
 
 // Tabulates `model` for corrected range `y_m` on [0, max_distance_m] (one step past it, so every
 // cell whose distance is at most max_distance_m interpolates between two entries).
+// `exponent` (0, 1] tempers the likelihood, r^exponent, for ranges whose errors are correlated with
+// those of earlier epochs (docs/models.md).
 RateVector BuildRateVector(const ObservationModel& model, double y_m,
                            const Eigen::Vector3d& ap_position_m, double max_distance_m,
-                           double step_m);
+                           double step_m, double exponent = 1.0);
 
 }  // namespace rttloc::core
 

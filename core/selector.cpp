@@ -106,7 +106,7 @@ void RankCandidates(std::vector<const ApRecord*>& records, SelectionStrategy str
   auto score = [&](const ApRecord* record) -> double {  // larger is better
     switch (strategy) {
       case SelectionStrategy::kLastSeen:
-        return OrMinusInfinity(record->LastSeen());
+        return OrMinusInfinity(record->last_scan_s ? record->last_scan_s : record->LastSeen());
       case SelectionStrategy::kRssi:
         return record->last_scan_s ? record->scan_signal_dbm : -1e9;
       case SelectionStrategy::kDistance: {

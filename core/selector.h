@@ -4,7 +4,11 @@
 //  keep-alive
 //     window (scans are best effort), no usable band, DFS when the initiator cannot range there;
 //  2. one BSSID per (AP, band family): same-channel BSSIDs of one AP give nearly the same range;
-//  3. ranking by strategy: time last seen (default), distance from the estimate, or scan RSSI;
+//  3. ranking by strategy: time last seen in a scan (default; a BSSID heard only while ranging
+//     ranks by that time), distance from the estimate, or scan RSSI. Ranking by scan time rather
+//     than by the last answer matters: APs that keep answering would otherwise hold every slot,
+//     while all APs heard in the latest scan tie and take turns (ties go to the BSSID requested
+//     longest ago), so the filter hears from every AP in reach every few requests;
 //  4. at most MaxTargets (and the radio's max peers).
 #ifndef RTTLOC_CORE_SELECTOR_H_
 #define RTTLOC_CORE_SELECTOR_H_

@@ -53,38 +53,37 @@ struct Key {
 
 Key DoubleKey(const char* section, const char* name, double min, double max,
               std::function<double&(Config&)> field) {
-  return Key{section, name,
-             [=](Config& config, std::string_view text) -> Result<void> {
-               RTTLOC_ASSIGN_OR_RETURN(double value, ParseDouble(text));
-               if (value < min || value > max) {
-                 return MakeError(ErrorCode::kInvalidArgument,
-                                  "'" + std::string(text) + "' is outside " + FormatDouble(min) +
-                                      ".." + FormatDouble(max));
-               }
-               field(config) = value;
-               return core::Ok();
-             },
-             [=](const Config& config) { return FormatDouble(field(const_cast<Config&>(config))); }};
+  return Key{
+      section, name,
+      [=](Config& config, std::string_view text) -> Result<void> {
+        RTTLOC_ASSIGN_OR_RETURN(double value, ParseDouble(text));
+        if (value < min || value > max) {
+          return MakeError(ErrorCode::kInvalidArgument, "'" + std::string(text) + "' is outside " +
+                                                            FormatDouble(min) + ".." +
+                                                            FormatDouble(max));
+        }
+        field(config) = value;
+        return core::Ok();
+      },
+      [=](const Config& config) { return FormatDouble(field(const_cast<Config&>(config))); }};
 }
 
 template <typename Int>
 Key IntegerKey(const char* section, const char* name, long long min, long long max,
                std::function<Int&(Config&)> field) {
-  return Key{section, name,
-             [=](Config& config, std::string_view text) -> Result<void> {
-               RTTLOC_ASSIGN_OR_RETURN(long long value, ParseInteger(text));
-               if (value < min || value > max) {
-                 return MakeError(ErrorCode::kInvalidArgument, "'" + std::string(text) +
-                                                                   "' is outside " +
-                                                                   std::to_string(min) + ".." +
-                                                                   std::to_string(max));
-               }
-               field(config) = static_cast<Int>(value);
-               return core::Ok();
-             },
-             [=](const Config& config) {
-               return std::to_string(field(const_cast<Config&>(config)));
-             }};
+  return Key{
+      section, name,
+      [=](Config& config, std::string_view text) -> Result<void> {
+        RTTLOC_ASSIGN_OR_RETURN(long long value, ParseInteger(text));
+        if (value < min || value > max) {
+          return MakeError(ErrorCode::kInvalidArgument, "'" + std::string(text) + "' is outside " +
+                                                            std::to_string(min) + ".." +
+                                                            std::to_string(max));
+        }
+        field(config) = static_cast<Int>(value);
+        return core::Ok();
+      },
+      [=](const Config& config) { return std::to_string(field(const_cast<Config&>(config))); }};
 }
 
 const std::vector<Key>& Keys() {
@@ -99,8 +98,9 @@ const std::vector<Key>& Keys() {
                                    [](Config& c) -> size_t& { return c.pipeline.grid.max_cells; }));
     k.push_back(DoubleKey("Ranging", "RateHz", 0.01, 100.0,
                           [](Config& c) -> double& { return c.locator.rate_hz; }));
-    k.push_back(IntegerKey<int>("Ranging", "MaxTargets", 1, 64,
-                                [](Config& c) -> int& { return c.pipeline.selection.max_targets; }));
+    k.push_back(IntegerKey<int>("Ranging", "MaxTargets", 1, 64, [](Config& c) -> int& {
+      return c.pipeline.selection.max_targets;
+    }));
     k.push_back(IntegerKey<int>("Ranging", "BurstSize", 1, 31,
                                 [](Config& c) -> int& { return c.pipeline.burst_size; }));
     k.push_back(DoubleKey("Scan", "IntervalSec", 0.5, 3600.0,
@@ -125,11 +125,12 @@ const std::vector<Key>& Keys() {
     k.push_back(DoubleKey("Motion", "LevelChangePerSec", 0.0, 1.0, [](Config& c) -> double& {
       return c.pipeline.motion.level_change_per_s;
     }));
-    k.push_back(DoubleKey("Motion", "RelocalizePerSec", 0.0, 1.0, [](Config& c) -> double& {
-      return c.pipeline.motion.relocalize_per_s;
-    }));
+    k.push_back(DoubleKey("Motion", "RelocalizePerSec", 0.0, 1.0,
+                          [](Config& c) -> double& { return c.pipeline.motion.relocalize_per_s; }));
     k.push_back(DoubleKey("Model", "RateStepMeters", 0.01, 1.0,
                           [](Config& c) -> double& { return c.pipeline.rate_step_m; }));
+    k.push_back(DoubleKey("Model", "EvidenceExponent", 0.01, 1.0,
+                          [](Config& c) -> double& { return c.pipeline.evidence_exponent; }));
     k.push_back(DoubleKey("Model", "OutlierWeight", 0.0, 0.99, [](Config& c) -> double& {
       return c.pipeline.one_sided.outliers.weight;
     }));

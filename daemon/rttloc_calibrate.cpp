@@ -1,16 +1,169 @@
-// rttloc calibrate (stub until implemented).
+// rttloc calibrate: offsets (and, with --model, the two-sided observation model) from replays with
+// truth lines, by maximum likelihood (core/calibration.h).
+#include <algorithm>
 #include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
+#include "core/calibration.h"
+#include "core/replay.h"
+#include "core/site.h"
+#include "daemon/config.h"
 #include "daemon/rttloc_commands.h"
 
 namespace rttloc::daemon {
+namespace {
+
+struct CalibrateArgs {
+  std::vector<std::string> replays;
+  std::string site;
+  std::string config;
+  std::string out;
+  bool model = false;
+  std::string estimator = "model";
+  bool json = false;
+};
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "rttloc calibrate: %s\n", message.c_str());
+  return 1;
+}
+
+nlohmann::json OffsetJson(const core::OffsetFit& fit, const std::string& site) {
+  return {{"site", site},
+          {"oui", fit.key.oui.ToString()},
+          {"band", std::string(core::SubBandName(fit.key.band))},
+          {"mode", std::string(core::RangingModeName(fit.key.mode))},
+          {"offset_m", fit.offset_m},
+          {"ci95_m", {fit.ci95_low_m, fit.ci95_high_m}},
+          {"n", fit.n}};
+}
+
+int Run(const CalibrateArgs& args) {
+  Config config;
+  if (!args.config.empty()) {
+    auto loaded = LoadConfig(args.config);
+    if (!loaded) return Fail(loaded.error().ToString());
+    config = *loaded;
+  }
+  // Each distinct site is its own group: offsets are fitted per site.
+  std::vector<std::string> site_paths;
+  std::vector<core::Site> sites;
+  std::vector<core::CalibrationSample> samples;
+  for (const std::string& path : args.replays) {
+    auto replay = core::LoadReplay(path);
+    if (!replay) return Fail(replay.error().ToString());
+    const std::string site_path =
+        !args.site.empty() ? args.site : core::ReplaySitePath(*replay, path).string();
+    if (site_path.empty()) return Fail(path + ": names no site; give --site");
+    if (replay->truth.empty()) return Fail(path + ": no truth lines to calibrate against");
+    auto found = std::find(site_paths.begin(), site_paths.end(), site_path);
+    int group = static_cast<int>(found - site_paths.begin());
+    if (found == site_paths.end()) {
+      auto site = core::LoadSite(site_path);
+      if (!site) return Fail(site.error().ToString());
+      site_paths.push_back(site_path);
+      sites.push_back(std::move(*site));
+    }
+    auto more = core::CollectCalibrationSamples(sites[group], *replay,
+                                                config.pipeline.grid.device_height_m, group);
+    samples.insert(samples.end(), more.begin(), more.end());
+  }
+  if (samples.empty()) return Fail("no successful ranges at times with truth");
+  if (!args.out.empty() && sites.size() != 1) {
+    return Fail("--out needs the replays to share one site (they name " +
+                std::to_string(sites.size()) + ")");
+  }
+
+  core::TwoSidedModelParams two_sided = config.pipeline.two_sided;
+  nlohmann::json out = nlohmann::json::object();
+  if (args.model) {
+    auto fit = core::FitTwoSidedModel(samples, two_sided);
+    if (!fit) return Fail(fit.error().ToString());
+    two_sided = fit->params;
+    out["two_sided_model"] = {{"TwoSidedRatioLeft", two_sided.ratio_left},
+                              {"TwoSidedWidthLeft", two_sided.width_left},
+                              {"TwoSidedRatioRight", two_sided.ratio_right},
+                              {"TwoSidedWidthRight", two_sided.width_right},
+                              {"TwoSidedSoftMeters", two_sided.soft_m},
+                              {"OutlierWeight", two_sided.outliers.weight},
+                              {"samples", fit->samples},
+                              {"mean_log_likelihood", fit->mean_log_likelihood},
+                              {"evaluations", fit->evaluations}};
+  }
+  const core::OneSidedModel one_sided_model(config.pipeline.one_sided);
+  const core::TwoSidedRatioModel two_sided_model(two_sided);
+  const std::vector<core::OffsetFit> offsets =
+      args.estimator == "median" ? core::MedianOffsets(samples)
+                                 : core::FitOffsets(samples, one_sided_model, two_sided_model);
+  nlohmann::json offset_list = nlohmann::json::array();
+  for (const core::OffsetFit& fit : offsets)
+    offset_list.push_back(OffsetJson(fit, sites[fit.group].name));
+  out["offsets"] = offset_list;
+
+  if (args.json) {
+    std::printf("%s\n", out.dump(1).c_str());
+  } else {
+    if (args.model) {
+      std::printf("# two-sided model, maximum likelihood over %zu ranges (rttlocd.conf lines):\n",
+                  out["two_sided_model"]["samples"].get<size_t>());
+      std::printf("[Model]\n");
+      for (const char* key : {"TwoSidedRatioLeft", "TwoSidedWidthLeft", "TwoSidedRatioRight",
+                              "TwoSidedWidthRight", "TwoSidedSoftMeters", "OutlierWeight"}) {
+        std::printf("%s=%.4g\n", key, out["two_sided_model"][key].get<double>());
+      }
+    }
+    std::printf("%-20s %-9s %-8s %-10s %10s %21s %8s\n", "site", "oui", "band", "mode", "offset_m",
+                "95% interval", "ranges");
+    for (const core::OffsetFit& fit : offsets) {
+      std::printf("%-20s %-9s %-8s %-10s %10.3f [%9.3f, %9.3f] %8zu\n",
+                  sites[fit.group].name.c_str(), fit.key.oui.ToString().c_str(),
+                  std::string(core::SubBandName(fit.key.band)).c_str(),
+                  std::string(core::RangingModeName(fit.key.mode)).c_str(), fit.offset_m,
+                  fit.ci95_low_m, fit.ci95_high_m, fit.n);
+    }
+  }
+  if (!args.out.empty()) {
+    core::Site site = sites[0];
+    for (const core::OffsetFit& fit : offsets) {
+      auto it = std::find_if(site.offsets.begin(), site.offsets.end(),
+                             [&](const core::OffsetEntry& e) { return e.key == fit.key; });
+      if (it != site.offsets.end()) {
+        it->offset_m = fit.offset_m;
+      } else {
+        site.offsets.push_back({fit.key, fit.offset_m});
+      }
+    }
+    if (auto saved = core::SaveSite(site, args.out); !saved) return Fail(saved.error().ToString());
+    std::fprintf(stderr, "rttloc calibrate: wrote %zu offsets into %s\n", site.offsets.size(),
+                 args.out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
 
 void RegisterCalibrate(CLI::App& app) {
-  CLI::App* command = app.add_subcommand("calibrate", "not implemented yet");
-  command->callback([]() {
-    std::fprintf(stderr, "rttloc calibrate: not implemented yet\n");
-    CommandStatus() = 2;
-  });
+  auto args = std::make_shared<CalibrateArgs>();
+  CLI::App* command = app.add_subcommand(
+      "calibrate", "fit offsets (and the two-sided model) from replays with truth lines");
+  command->add_option("--replay", args->replays, "replay files with truth lines")
+      ->required()
+      ->expected(1, -1);
+  command->add_option("--site", args->site,
+                      "site file (default: the one each replay's header names)");
+  command->add_option("--config", args->config, "rttlocd.conf with the starting model");
+  command->add_flag("--model", args->model, "also fit the two-sided observation model");
+  command
+      ->add_option("--estimator", args->estimator,
+                   "model: maximum likelihood under the observation model (for the grid); "
+                   "median: median of range - distance (what least squares wants)")
+      ->check(CLI::IsMember({"model", "median"}));
+  command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
+  command->add_flag("--json", args->json, "print JSON instead of tables");
+  command->callback([args]() { CommandStatus() = Run(*args); });
 }
 
 }  // namespace rttloc::daemon

@@ -40,6 +40,8 @@ rttloc_test(sim_range_model_test core/sim_range_model_test.cpp LIBS rttloc::core
 rttloc_test(sim_scenario_test core/sim_scenario_test.cpp LIBS rttloc::core)
 rttloc_test(sim_walker_test core/sim_walker_test.cpp LIBS rttloc::core)
 rttloc_test(sim_world_test core/sim_world_test.cpp LIBS rttloc::core)
+rttloc_test(nelder_mead_test core/nelder_mead_test.cpp LIBS rttloc::core)
+rttloc_test(calibration_test core/calibration_test.cpp LIBS rttloc::core)
 rttloc_test(config_test daemon/config_test.cpp LIBS rttloc_config)
 
 # core/ must stay pure: no libnl, sd-bus or inih include may appear in it.

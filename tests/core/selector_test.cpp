@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include "tests/core/test_sites.h"
 
 namespace rttloc::core {
@@ -164,6 +166,48 @@ TEST(SelectorTest, SelectTargetsAppliesEveryRuleAndTheLimit) {
 TEST(SelectorTest, StrategyNamesParse) {
   EXPECT_EQ(*ParseSelectionStrategy("distance"), SelectionStrategy::kDistance);
   EXPECT_FALSE(ParseSelectionStrategy("random").has_value());
+}
+
+}  // namespace
+}  // namespace rttloc::core
+
+namespace rttloc::core {
+namespace {
+
+TEST(SelectorTest, LastSeenRotatesThroughTheApsOfTheLatestScan) {
+  Site site = testing::OpenSite(50, 50);
+  for (int i = 0; i < 6; ++i) {
+    char bssid[18];
+    std::snprintf(bssid, sizeof(bssid), "00:00:00:00:00:%02x", i + 1);
+    site.aps.push_back(testing::MakeAp("ap" + std::to_string(i), 5.0 * i, 5, 3, {bssid}));
+  }
+  ApTable table(site);
+  ScanEvent scan;
+  scan.t_s = 0.0;
+  for (const SiteAp& ap : site.aps) scan.bss.push_back({ap.bssids[0], 5180, -60, "", false, 20});
+  table.OnScan(scan);
+  SelectionOptions options;
+  options.max_targets = 2;
+  std::map<MacAddress, int> times_picked;
+  for (int request = 0; request < 6; ++request) {
+    SelectionContext context;
+    context.now_s = 0.25 * (request + 1);
+    const Selection selection = SelectTargets(table, site.aps, context, options);
+    RangeRequest ranged;
+    ranged.targets = selection.targets;
+    table.OnRequest(ranged, context.now_s);
+    for (const RangeTarget& target : selection.targets) {
+      ++times_picked[target.bssid];
+      RangeResult answer;  // every target answers: answering must not keep it in front
+      answer.bssid = target.bssid;
+      answer.status = RangeStatus::kSuccess;
+      answer.mode = RangingMode::kOneSided;
+      answer.freq_mhz = 5180;
+      table.OnResult(answer, context.now_s, std::nullopt);
+    }
+  }
+  ASSERT_EQ(times_picked.size(), 6u);
+  for (const auto& [bssid, count] : times_picked) EXPECT_EQ(count, 2) << bssid.ToString();
 }
 
 }  // namespace
