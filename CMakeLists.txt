@@ -82,6 +82,16 @@ target_include_directories(rttloc_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rttloc_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                                   PRIVATE rttloc_flags)
 
+# nl80211/: the hardware backend. libnl-genl-3 stays private: only core/ types cross its API.
+pkg_check_modules(LIBNL_GENL REQUIRED IMPORTED_TARGET libnl-genl-3.0)
+add_library(rttloc_nl80211 STATIC
+  nl80211/attr.cpp
+  nl80211/codec.cpp
+  nl80211/netlink.cpp
+)
+add_library(rttloc::nl80211 ALIAS rttloc_nl80211)
+target_link_libraries(rttloc_nl80211 PUBLIC rttloc::core PRIVATE PkgConfig::LIBNL_GENL rttloc_flags)
+
 # daemon/: the programs and their wiring. The configuration parser is shared by rttlocd and rttloc.
 add_library(rttloc_config STATIC daemon/config.cpp)
 target_link_libraries(rttloc_config PUBLIC rttloc::core PRIVATE PkgConfig::INIH rttloc_flags)
