@@ -107,6 +107,19 @@ add_executable(rttloc
 target_link_libraries(rttloc PRIVATE rttloc::core rttloc_config CLI11::CLI11 rttloc_flags)
 install(TARGETS rttloc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# systemd/: the sd-event loop, sd_notify and the D-Bus service. Its headers use sd-bus types, so
+# libsystemd is public to the programs that link it (core/ still cannot see it).
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_library(rttloc_systemd STATIC
+  systemd/bus.cpp
+  systemd/event_loop.cpp
+  systemd/locator_service.cpp
+  systemd/log.cpp
+  systemd/notify.cpp
+)
+add_library(rttloc::systemd ALIAS rttloc_systemd)
+target_link_libraries(rttloc_systemd PUBLIC rttloc::core PkgConfig::LIBSYSTEMD PRIVATE rttloc_flags)
+
 if(RTTLOC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
