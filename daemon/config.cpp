@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/file_io.h"
+#include "core/sim/scenario.h"
 
 namespace rttloc::daemon {
 namespace {
@@ -84,6 +85,88 @@ Key IntegerKey(const char* section, const char* name, long long min, long long m
         return core::Ok();
       },
       [=](const Config& config) { return std::to_string(field(const_cast<Config&>(config))); }};
+}
+
+// [Daemon] keys (rttlocd only; `rttloc evaluate` ignores them).
+Key StringKey(const char* section, const char* name, std::function<std::string&(Config&)> field,
+              std::function<Result<void>(std::string_view)> check = {}) {
+  return Key{section, name,
+             [=](Config& config, std::string_view text) -> Result<void> {
+               if (check) RTTLOC_RETURN_IF_ERROR(check(text));
+               field(config) = std::string(text);
+               return core::Ok();
+             },
+             [=](const Config& config) { return field(const_cast<Config&>(config)); }};
+}
+
+Key YesNoKey(const char* section, const char* name, std::function<bool&(Config&)> field) {
+  return Key{section, name,
+             [=](Config& config, std::string_view text) -> Result<void> {
+               if (text != "yes" && text != "no") {
+                 return MakeError(ErrorCode::kInvalidArgument,
+                                  "'" + std::string(text) + "' is not yes or no");
+               }
+               field(config) = text == "yes";
+               return core::Ok();
+             },
+             [=](const Config& config) {
+               return std::string(field(const_cast<Config&>(config)) ? "yes" : "no");
+             }};
+}
+
+Result<void> CheckBackend(std::string_view text) {
+  if (text == "nl80211" || text == "replay" || text == "sim") return core::Ok();
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "'" + std::string(text) + "' is not nl80211, replay or sim");
+}
+
+Result<void> CheckScenario(std::string_view text) {
+  std::string names;
+  for (const std::string& name : core::ScenarioNames()) {
+    if (text == name) return core::Ok();
+    names += (names.empty() ? "" : ", ") + name;
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "'" + std::string(text) + "' is not a scenario (" + names + ")");
+}
+
+Result<void> CheckBus(std::string_view text) {
+  if (text == "system" || text == "session" || text.find(':') != std::string_view::npos) {
+    return core::Ok();
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "'" + std::string(text) + "' is not system, session or a D-Bus address");
+}
+
+void AddDaemonKeys(std::vector<Key>& k) {
+  auto d = [](Config& c) -> DaemonOptions& { return c.daemon; };
+  k.push_back(StringKey(
+      "Daemon", "Backend", [d](Config& c) -> std::string& { return d(c).backend; }, CheckBackend));
+  k.push_back(StringKey("Daemon", "Site", [d](Config& c) -> std::string& { return d(c).site; }));
+  k.push_back(
+      StringKey("Daemon", "Replay", [d](Config& c) -> std::string& { return d(c).replay; }));
+  k.push_back(
+      YesNoKey("Daemon", "ReplayLoop", [d](Config& c) -> bool& { return d(c).replay_loop; }));
+  k.push_back(
+      DoubleKey("Daemon", "Speed", 0.01, 1000.0, [d](Config& c) -> double& { return d(c).speed; }));
+  k.push_back(StringKey(
+      "Daemon", "SimScenario", [d](Config& c) -> std::string& { return d(c).sim_scenario; },
+      CheckScenario));
+  k.push_back(IntegerKey<int>("Daemon", "SimSeed", 0, 2'000'000'000,
+                              [d](Config& c) -> int& { return d(c).sim_seed; }));
+  k.push_back(IntegerKey<int>("Daemon", "SimWalk", 1, 1000,
+                              [d](Config& c) -> int& { return d(c).sim_walk; }));
+  k.push_back(
+      StringKey("Daemon", "Interface", [d](Config& c) -> std::string& { return d(c).interface; }));
+  k.push_back(StringKey(
+      "Daemon", "Bus", [d](Config& c) -> std::string& { return d(c).bus; }, CheckBus));
+  k.push_back(DoubleKey("Daemon", "FixTimeoutSec", 0.1, 3600.0,
+                        [d](Config& c) -> double& { return d(c).fix_timeout_s; }));
+  k.push_back(DoubleKey("Daemon", "ApForgetSec", 1.0, 86400.0,
+                        [d](Config& c) -> double& { return d(c).ap_forget_s; }));
+  k.push_back(
+      IntegerKey<uint32_t>("Daemon", "MaxPosteriorCells", 1, 10'000'000,
+                           [d](Config& c) -> uint32_t& { return d(c).max_posterior_cells; }));
 }
 
 const std::vector<Key>& Keys() {
@@ -202,6 +285,7 @@ int Handle(void* user, const char* section, const char* name, const char* value)
   for (const Key& key : Keys()) {
     if (key.section != std::string_view(section) || key.name != std::string_view(name)) continue;
     if (!state->seen.emplace(section, name).second) return fail(where + ": set twice");
+    AddDaemonKeys(k);
     auto parsed = key.parse(state->config, value);
     if (!parsed) return fail(where + ": " + parsed.error().message);
     return 1;

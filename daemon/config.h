@@ -14,9 +14,27 @@
 
 namespace rttloc::daemon {
 
+// The [Daemon] section: what rttlocd runs on and where it publishes (DESIGN.md sec. 5).
+struct DaemonOptions {
+  std::string backend = "nl80211";  // nl80211 | replay | sim
+  std::string site;         // site file; empty: the sim scenario's, or the replay's header's
+  std::string replay;       // recording for the replay backend
+  bool replay_loop = true;  // start the recording again at its end
+  double speed = 1.0;       // replay and sim clock against real time
+  std::string sim_scenario = "boxstore";
+  int sim_seed = 1;
+  int sim_walk = 1;
+  std::string interface;        // nl80211: the Wi-Fi interface to range with; empty: the first able
+  std::string bus = "system";   // system | session | a D-Bus address
+  double fix_timeout_s = 10.0;  // ranging without a fix for this long: degraded
+  double ap_forget_s = 60.0;    // an AccessPoint object goes when unseen for this long
+  uint32_t max_posterior_cells = 250'000;  // cap on GetPosterior's max_cells
+};
+
 struct Config {
   core::PipelineOptions pipeline;
   core::LocatorOptions locator;
+  DaemonOptions daemon;
 };
 
 // Parses INI text; keys not given keep their defaults. The result is validated.

@@ -74,6 +74,31 @@ TEST(ConfigTest, RejectsBadInputNamingFileLineAndKey) {
   ExpectRejected("[Model]\nTwoSidedRatioLeft=2\nTwoSidedRatioRight=1.5\n", {"bad.conf", "ratio"});
 }
 
+TEST(ConfigTest, DaemonKeysAreAppliedAndChecked) {
+  auto config = ParseConfig(
+      "[Daemon]\nBackend=replay\nReplay=walk.replay.jsonl\nReplayLoop=no\nSpeed=4\n"
+      "SimScenario=hotel\nSimSeed=7\nBus=unix:path=/tmp/b\nFixTimeoutSec=3\n"
+      "MaxPosteriorCells=100\n",
+      "d.conf");
+  ASSERT_TRUE(config.has_value()) << config.error().ToString();
+  EXPECT_EQ(config->daemon.backend, "replay");
+  EXPECT_EQ(config->daemon.replay, "walk.replay.jsonl");
+  EXPECT_FALSE(config->daemon.replay_loop);
+  EXPECT_DOUBLE_EQ(config->daemon.speed, 4.0);
+  EXPECT_EQ(config->daemon.sim_scenario, "hotel");
+  EXPECT_EQ(config->daemon.sim_seed, 7);
+  EXPECT_EQ(config->daemon.bus, "unix:path=/tmp/b");
+  EXPECT_DOUBLE_EQ(config->daemon.fix_timeout_s, 3.0);
+  EXPECT_EQ(config->daemon.max_posterior_cells, 100u);
+  EXPECT_EQ(Config{}.daemon.backend, "nl80211");
+
+  ExpectRejected("[Daemon]\nBackend=wifi\n", {"bad.conf:2", "[Daemon] Backend", "wifi"});
+  ExpectRejected("[Daemon]\nReplayLoop=true\n", {"bad.conf:2", "ReplayLoop", "yes or no"});
+  ExpectRejected("[Daemon]\nBus=sesion\n", {"bad.conf:2", "Bus", "D-Bus address"});
+  ExpectRejected("[Daemon]\nSimScenario=mall\n", {"bad.conf:2", "SimScenario", "boxstore"});
+  ExpectRejected("[Daemon]\nSpeed=0\n", {"bad.conf:2", "Speed", "outside"});
+}
+
 TEST(ConfigTest, MissingFileIsNamed) {
   auto config = LoadConfig("/nonexistent/rttlocd.conf");
   ASSERT_FALSE(config.has_value());
