@@ -258,6 +258,7 @@ const std::vector<Key>& Keys() {
                       return std::string(c.pipeline.point == EstimatePoint::kMean ? "mean"
                                                                                   : "mode");
                     }});
+    AddDaemonKeys(k);
     return k;
   }();
   return keys;
@@ -285,7 +286,6 @@ int Handle(void* user, const char* section, const char* name, const char* value)
   for (const Key& key : Keys()) {
     if (key.section != std::string_view(section) || key.name != std::string_view(name)) continue;
     if (!state->seen.emplace(section, name).second) return fail(where + ": set twice");
-    AddDaemonKeys(k);
     auto parsed = key.parse(state->config, value);
     if (!parsed) return fail(where + ": " + parsed.error().message);
     return 1;
