@@ -49,9 +49,9 @@ rttloc_test(nl80211_codec_test nl80211/codec_test.cpp LIBS rttloc::nl80211)
 
 # core/ must stay pure: no libnl, sd-bus or inih include may appear in it.
 add_test(NAME core_is_pure
+  COMMAND sh -c "! grep -rnE '#include *[<\"](netlink/|systemd/|ini\\.h|INIReader)' '${PROJECT_SOURCE_DIR}/core'")
 
 # systemd/: the event loop, the bus helpers and the D-Bus service (over a socket pair, no bus daemon).
 rttloc_test(event_loop_test systemd/event_loop_test.cpp LIBS rttloc::systemd)
 rttloc_test(locator_service_test systemd/locator_service_test.cpp LIBS rttloc::systemd)
 rttloc_test(notify_test systemd/notify_test.cpp LIBS rttloc::systemd)
-  COMMAND sh -c "! grep -rnE '#include *[<\"](netlink/|systemd/|ini\\.h|INIReader)' '${PROJECT_SOURCE_DIR}/core'")
