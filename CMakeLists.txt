@@ -87,7 +87,10 @@ pkg_check_modules(LIBNL_GENL REQUIRED IMPORTED_TARGET libnl-genl-3.0)
 add_library(rttloc_nl80211 STATIC
   nl80211/attr.cpp
   nl80211/codec.cpp
+  nl80211/ftm_planner.cpp
   nl80211/netlink.cpp
+  nl80211/netlink_channel.cpp
+  nl80211/nl80211_radio.cpp
 )
 add_library(rttloc::nl80211 ALIAS rttloc_nl80211)
 target_link_libraries(rttloc_nl80211 PUBLIC rttloc::core PRIVATE PkgConfig::LIBNL_GENL rttloc_flags)
