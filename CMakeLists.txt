@@ -123,6 +123,25 @@ add_library(rttloc_systemd STATIC
 add_library(rttloc::systemd ALIAS rttloc_systemd)
 target_link_libraries(rttloc_systemd PUBLIC rttloc::core PkgConfig::LIBSYSTEMD PRIVATE rttloc_flags)
 
+# daemon/: rttlocd's wiring (a library, so tests reach it), rttlocd and rttlocctl.
+add_library(rttloc_daemon STATIC
+  daemon/backend.cpp
+  daemon/daemon.cpp
+  daemon/georef.cpp
+  daemon/snapshot.cpp
+)
+target_compile_definitions(rttloc_daemon PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}"
+                                                 RTTLOC_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}")
+target_link_libraries(rttloc_daemon PUBLIC rttloc::core rttloc::systemd rttloc_config
+                                    PRIVATE rttloc_flags)
+add_executable(rttlocd daemon/rttlocd.cpp)
+target_compile_definitions(rttlocd PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}")
+target_link_libraries(rttlocd PRIVATE rttloc_daemon CLI11::CLI11 rttloc_flags)
+install(TARGETS rttlocd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
+add_executable(rttlocctl daemon/rttlocctl.cpp)
+target_link_libraries(rttlocctl PRIVATE rttloc::core rttloc::systemd CLI11::CLI11 rttloc_flags)
+install(TARGETS rttlocctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
 if(RTTLOC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

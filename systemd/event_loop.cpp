@@ -1,5 +1,6 @@
 #include "systemd/event_loop.h"
 
+#include <csignal>
 #include <cstring>
 #include <exception>
 
@@ -135,6 +136,12 @@ Result<SignalWatch> EventLoop::AddSignal(int signal, std::function<void()> callb
   SignalWatch watch;
   watch.node_ = std::make_unique<EventSource::Node>(
       EventSource::Node{[cb = std::move(callback)](uint32_t) { cb(); }});
+  // An inherited SIG_IGN (a background job of a non-interactive shell) would discard the signal
+  // even while blocked: asking for it means wanting it.
+  struct sigaction action {};
+  action.sa_handler = SIG_DFL;
+  sigemptyset(&action.sa_mask);
+  (void)sigaction(signal, &action, nullptr);
   sd_event_source* source = nullptr;
   const int r = sd_event_add_signal(event_.get(), &source, signal | SD_EVENT_SIGNAL_PROCMASK,
                                     OnSignal, &watch.node_->callback);

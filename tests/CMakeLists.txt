@@ -58,3 +58,8 @@ add_test(NAME core_is_pure
 rttloc_test(event_loop_test systemd/event_loop_test.cpp LIBS rttloc::systemd)
 rttloc_test(locator_service_test systemd/locator_service_test.cpp LIBS rttloc::systemd)
 rttloc_test(notify_test systemd/notify_test.cpp LIBS rttloc::systemd)
+
+# daemon/: rttlocd's wiring below the bus (backends, published values, georeferencing).
+rttloc_test(backend_test daemon/backend_test.cpp LIBS rttloc_daemon)
+rttloc_test(georef_test daemon/georef_test.cpp LIBS rttloc_daemon)
+rttloc_test(snapshot_test daemon/snapshot_test.cpp LIBS rttloc_daemon)

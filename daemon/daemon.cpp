@@ -1,0 +1,445 @@
+#include "daemon/daemon.h"
+
+#include <sys/epoll.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+
+#include "core/site.h"
+#include "daemon/snapshot.h"
+#include "systemd/bus.h"
+#include "systemd/log.h"
+#include "systemd/notify.h"
+
+#ifndef RTTLOC_VERSION
+#define RTTLOC_VERSION "0.0.0"
+#endif
+#ifndef RTTLOC_SYSCONFDIR
+#define RTTLOC_SYSCONFDIR "/etc"
+#endif
+
+namespace rttloc::daemon {
+
+using core::ErrorCode;
+using core::MakeError;
+using core::Result;
+using sd::Log;
+using sd::LogLevel;
+
+struct Daemon::Engine {
+  std::unique_ptr<Backend> backend;
+  std::unique_ptr<core::Pipeline> pipeline;
+  std::unique_ptr<core::Locator> locator;
+  double started_s = 0.0;  // backend clock
+  std::optional<double> last_fix_s;
+  std::optional<double> last_request_s;
+  size_t fixes = 0;
+  size_t radio_errors = 0;
+  bool finished = false;
+  int immediate_wakeups = 0;  // consecutive wakeups already due: a scheduling bug must not spin
+};
+
+namespace {
+
+constexpr double kHousekeepingS = 1.0;
+constexpr double kErrorLogIntervalS = 10.0;
+
+std::filesystem::path Absolute(const std::filesystem::path& path,
+                               const std::filesystem::path& base) {
+  if (path.empty() || path.is_absolute()) return path;
+  return (base / path).lexically_normal();
+}
+
+std::string Format(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+}  // namespace
+
+std::string DefaultConfigPath() {
+  // systemd's ConfigurationDirectory= sets this (a colon-separated list if there are several).
+  if (const char* dirs = std::getenv("CONFIGURATION_DIRECTORY"); dirs && *dirs) {
+    std::string first(dirs);
+    first = first.substr(0, first.find(':'));
+    return first + "/rttlocd.conf";
+  }
+  return std::string(RTTLOC_SYSCONFDIR) + "/rttloc/rttlocd.conf";
+}
+
+Result<Config> LoadSettings(const CommandLine& command_line) {
+  const std::string path =
+      command_line.config_path.empty() ? DefaultConfigPath() : command_line.config_path;
+  Config config;
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    RTTLOC_ASSIGN_OR_RETURN(config, LoadConfig(path));
+    const std::filesystem::path base = std::filesystem::absolute(path).parent_path();
+    config.daemon.site = Absolute(config.daemon.site, base).string();
+    config.daemon.replay = Absolute(config.daemon.replay, base).string();
+  } else if (command_line.config_required) {
+    return MakeError(ErrorCode::kNotFound, path + ": no such file");
+  }
+  const std::filesystem::path cwd = std::filesystem::current_path(ec);
+  if (command_line.backend) config.daemon.backend = *command_line.backend;
+  if (command_line.replay) config.daemon.replay = Absolute(*command_line.replay, cwd).string();
+  if (command_line.site) config.daemon.site = Absolute(*command_line.site, cwd).string();
+  if (command_line.bus) config.daemon.bus = *command_line.bus;
+  if (command_line.speed) config.daemon.speed = *command_line.speed;
+  return config;
+}
+
+Daemon::~Daemon() {
+  io_watches_.clear();
+  service_.reset();
+  bus_.reset();
+}
+
+double Daemon::NowS() const { return static_cast<double>(loop_->NowUsec()) / 1e6; }
+
+uint64_t Daemon::RealtimeUsec(double backend_s) const {
+  const double host_s = engine_ ? engine_->backend->ToHost(backend_s) : backend_s;
+  const double realtime_now_us = static_cast<double>(sd::ClockUsec(CLOCK_REALTIME));
+  const double host_now_us = static_cast<double>(loop_->NowUsec());
+  const double usec = realtime_now_us - (host_now_us - host_s * 1e6);
+  return usec > 0 ? static_cast<uint64_t>(std::llround(usec)) : 0;
+}
+
+Result<std::unique_ptr<Daemon::Engine>> Daemon::StartEngine(const Config& config,
+                                                            std::unique_ptr<Backend>* reuse) {
+  std::unique_ptr<Backend> opened;
+  if (!reuse || !*reuse) {
+    RTTLOC_ASSIGN_OR_RETURN(opened, Backend::Open(config.daemon, NowS()));
+  }
+  Backend& backend = opened ? *opened : **reuse;
+  RTTLOC_ASSIGN_OR_RETURN(core::Site site, ResolveSite(config.daemon));
+  RTTLOC_ASSIGN_OR_RETURN(std::unique_ptr<core::Pipeline> pipeline,
+                          core::Pipeline::Create(site, config.pipeline));
+  // Nothing can fail from here: only now is a reused backend taken from the running engine.
+  auto engine = std::make_unique<Engine>();
+  engine->locator = std::make_unique<core::Locator>(*pipeline, backend.radio(), config.locator);
+  engine->started_s = backend.ToBackend(NowS());
+  engine->pipeline = std::move(pipeline);
+  engine->backend = opened ? std::move(opened) : std::move(*reuse);
+  return engine;
+}
+
+Result<void> Daemon::BecomeUnavailable(const core::Error& why, const Config& config) {
+  std::string site_name;
+  if (!config.daemon.site.empty()) {
+    RTTLOC_ASSIGN_OR_RETURN(core::Site site, core::LoadSite(config.daemon.site));
+    site_name = site.name;
+  }
+  engine_.reset();
+  unavailable_ = why.message;
+  unavailable_state_ = "unsupported";
+  site_name_ = site_name;
+  Log(LogLevel::kWarning, "%s", unavailable_.c_str());
+  return core::Ok();
+}
+
+Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) {
+  std::unique_ptr<Daemon> d(new Daemon());
+  d->command_line_ = command_line;
+  RTTLOC_ASSIGN_OR_RETURN(d->config_, LoadSettings(command_line));
+  RTTLOC_ASSIGN_OR_RETURN(d->loop_, sd::EventLoop::Create());
+
+  Result<std::unique_ptr<Engine>> engine = d->StartEngine(d->config_, nullptr);
+  if (engine) {
+    d->engine_ = std::move(*engine);
+    d->site_name_ = d->engine_->pipeline->site().name;
+  } else if (engine.error().code == ErrorCode::kUnsupported) {
+    // No radio here: stay up and say so on the bus, with the site if one is configured.
+    RTTLOC_RETURN_IF_ERROR(d->BecomeUnavailable(engine.error(), d->config_));
+  } else {
+    return engine.error();
+  }
+
+  Daemon* self = d.get();
+  RTTLOC_ASSIGN_OR_RETURN(d->wake_, d->loop_->AddTimer([self] { self->Step(); }));
+  RTTLOC_ASSIGN_OR_RETURN(d->sigterm_,
+                          d->loop_->AddSignal(SIGTERM, [self] { self->loop_->Exit(0); }));
+  RTTLOC_ASSIGN_OR_RETURN(d->sigint_,
+                          d->loop_->AddSignal(SIGINT, [self] { self->loop_->Exit(0); }));
+  RTTLOC_ASSIGN_OR_RETURN(d->sighup_,
+                          d->loop_->AddSignal(SIGHUP, [self] { (void)self->Reload(); }));
+  RTTLOC_RETURN_IF_ERROR(d->SetUpBus());
+  RTTLOC_ASSIGN_OR_RETURN(bool watchdog, d->loop_->EnableWatchdog());
+
+  d->SyncIoWatches();
+  d->Housekeeping(d->NowS());
+  d->service_->Flush();
+  d->Schedule();
+  const std::string status = d->StatusLine();
+  sd::NotifyReady(status);
+  Log(LogLevel::kInfo, "rttlocd %s: %s backend, site '%s', %s bus%s; %s", RTTLOC_VERSION,
+      d->config_.daemon.backend.c_str(), d->site_name_.c_str(), d->config_.daemon.bus.c_str(),
+      watchdog ? ", watchdog on" : "", status.c_str());
+  return d;
+}
+
+Result<void> Daemon::SetUpBus() {
+  RTTLOC_ASSIGN_OR_RETURN(bus_, sd::OpenBus(config_.daemon.bus));
+  (void)sd_bus_set_description(bus_.get(), "rttlocd");
+  sd::LocatorService::Handlers handlers;
+  handlers.get_posterior = [this](uint32_t max_cells) { return Posterior(max_cells); };
+  handlers.get_site = [this]() -> Result<std::string> {
+    if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
+    return core::SiteToJson(engine_->pipeline->site());
+  };
+  handlers.reload = [this]() { return Reload(); };
+  RTTLOC_ASSIGN_OR_RETURN(service_, sd::LocatorService::Create(bus_.get(), *loop_, RTTLOC_VERSION,
+                                                               std::move(handlers)));
+  service_->SetManager(ManagerState(NowS()));
+  // The objects exist; only now the name (DESIGN.md sec. 6), then READY=1.
+  RTTLOC_RETURN_IF_ERROR(service_->RequestName());
+  return core::Ok();
+}
+
+int Daemon::Run() {
+  Result<int> code = loop_->Run();
+  sd::NotifyStopping("stopping");
+  if (!code) {
+    Log(LogLevel::kError, "%s", code.error().ToString().c_str());
+    return 1;
+  }
+  Log(LogLevel::kInfo, "stopping after %zu fixes", engine_ ? engine_->fixes : size_t{0});
+  return *code;
+}
+
+void Daemon::Step() {
+  const double host_now = NowS();
+  if (engine_) {
+    Engine& e = *engine_;
+    const double now_s = e.backend->ToBackend(host_now);
+    core::LocatorStep step = e.locator->Advance(now_s);
+    if (step.requests > 0) e.last_request_s = now_s;
+    for (const core::Error& error : step.errors) {
+      ++e.radio_errors;
+      if (host_now - last_error_log_s_ >= kErrorLogIntervalS) {
+        Log(LogLevel::kWarning, "radio: %s%s", error.ToString().c_str(),
+            suppressed_errors_
+                ? (" (and " + std::to_string(suppressed_errors_) + " more since the last report)")
+                      .c_str()
+                : "");
+        last_error_log_s_ = host_now;
+        suppressed_errors_ = 0;
+      } else {
+        ++suppressed_errors_;
+      }
+    }
+    for (const core::Fix& fix : step.fixes) Publish(fix);
+    if (e.backend->is_replay() && e.locator->Finished()) {
+      if (e.backend->loops()) {
+        e.backend->StartNextLoop();
+        e.locator =
+            std::make_unique<core::Locator>(*e.pipeline, e.backend->radio(), config_.locator);
+        Log(LogLevel::kInfo, "replay: the recording ended, round %d starts",
+            e.backend->loop_count() + 1);
+      } else if (!e.finished) {
+        e.finished = true;
+        Log(LogLevel::kInfo, "replay: the recording ended after %zu fixes; idle", e.fixes);
+        next_housekeeping_s_ = host_now;
+      }
+    }
+    SyncIoWatches();
+  }
+  if (host_now >= next_housekeeping_s_) Housekeeping(host_now);
+  Schedule();
+}
+
+void Daemon::Publish(const core::Fix& fix) {
+  Engine& e = *engine_;
+  service_->PublishFix(
+      MakePositionFix(fix, *e.pipeline, RealtimeUsec(fix.t_s), e.backend->truth()));
+  e.last_fix_s = fix.t_s;
+  ++e.fixes;
+  if (sd::MaxLogLevel() >= LogLevel::kDebug) {
+    Log(LogLevel::kDebug, "fix t=%.3f (%.2f, %.2f) level %d +-%.2f m from %zu ranges", fix.t_s,
+        fix.position_m.x(), fix.position_m.y(), fix.level, fix.accuracy_m, fix.used.size());
+  }
+}
+
+void Daemon::Housekeeping(double host_now_s) {
+  next_housekeeping_s_ = host_now_s + kHousekeepingS;
+  if (engine_) {
+    Engine& e = *engine_;
+    const double now_s = e.backend->ToBackend(host_now_s);
+    service_->SetAccessPoints(MakeAccessPoints(*e.pipeline, now_s, config_.daemon.ap_forget_s,
+                                               [this](double t_s) { return RealtimeUsec(t_s); }));
+    if (core::DeviceRadio* device = e.backend->device()) service_->SetDevices(device->Devices());
+  } else {
+    service_->SetAccessPoints({});
+    service_->SetDevices({});
+  }
+  service_->SetManager(ManagerState(host_now_s));
+  const std::string status = StatusLine();
+  if (status != last_status_) {
+    sd::NotifyStatus(status);
+    if (!last_status_.empty()) Log(LogLevel::kInfo, "%s", status.c_str());
+    last_status_ = status;
+  }
+}
+
+sd::ManagerInfo Daemon::ManagerState(double host_now_s) const {
+  sd::ManagerInfo info;
+  info.backend = config_.daemon.backend;
+  info.site_name = site_name_;
+  if (!engine_) {
+    info.state = unavailable_state_;
+    info.state_reason = unavailable_;
+    return info;
+  }
+  const Engine& e = *engine_;
+  info.georeferenced = e.pipeline->site().georef.has_value();
+  if (const core::DeviceRadio* device = e.backend->device()) {
+    const core::RadioHealth health = device->Health();
+    if (health.availability != core::RadioAvailability::kAvailable) {
+      info.state =
+          health.availability == core::RadioAvailability::kNoDevice ? "no-device" : "unsupported";
+      info.state_reason = health.reason;
+      return info;
+    }
+  }
+  if (e.finished) {
+    info.state = "idle";
+    info.state_reason = "the recording has ended";
+    return info;
+  }
+  const double now_s = e.backend->ToBackend(host_now_s);
+  const double timeout_s = config_.daemon.fix_timeout_s;
+  if (e.last_fix_s && now_s - *e.last_fix_s <= timeout_s) {
+    info.state = "ranging";
+  } else if (now_s - e.started_s <= timeout_s) {
+    info.state = "starting";
+    info.state_reason = "waiting for the first fix";
+  } else if (e.last_request_s && now_s - *e.last_request_s <= timeout_s) {
+    info.state = "degraded";
+    info.state_reason = e.last_fix_s ? Format("no fix for %.0f s", now_s - *e.last_fix_s)
+                                     : std::string("no fix yet");
+    if (e.radio_errors > 0)
+      info.state_reason += ", " + std::to_string(e.radio_errors) + " radio errors";
+  } else {
+    info.state = "idle";
+    info.state_reason = "no AP of the site heard";
+  }
+  return info;
+}
+
+std::string Daemon::StatusLine() const {
+  const sd::ManagerInfo info = service_ ? service_->manager() : ManagerState(NowS());
+  if (info.state != "ranging") return info.state + ": " + info.state_reason;
+  const Engine& e = *engine_;
+  const double now_s = e.backend->ToBackend(NowS());
+  std::set<int> responding;
+  for (const core::ApRecord& record : e.pipeline->aps().records()) {
+    if (record.State(now_s, e.pipeline->options().selection.keep_alive_s) ==
+        core::ApState::kResponding) {
+      responding.insert(record.ap_index);
+    }
+  }
+  const std::optional<core::Fix>& fix = e.pipeline->last_fix();
+  std::string line = "ranging " + std::to_string(responding.size()) + " APs";
+  if (fix) line += Format(", fix +-%.1f m", fix->accuracy_m);
+  return line;
+}
+
+void Daemon::Schedule() {
+  const double host_now = NowS();
+  double wake_s = next_housekeeping_s_;
+  if (engine_) {
+    Engine& e = *engine_;
+    if (std::optional<double> next = e.locator->NextWakeup()) {
+      wake_s = std::min(wake_s, e.backend->ToHost(*next));
+    }
+    e.immediate_wakeups = wake_s <= host_now ? e.immediate_wakeups + 1 : 0;
+    if (e.immediate_wakeups > 1000) {
+      Log(LogLevel::kError, "the locator keeps asking to run at once; backing off 10 ms");
+      wake_s = host_now + 0.01;
+      e.immediate_wakeups = 0;
+    }
+  }
+  const double usec = std::max(0.0, wake_s * 1e6);
+  if (auto armed = wake_.ArmAt(static_cast<uint64_t>(usec)); !armed) {
+    Log(LogLevel::kError, "%s", armed.error().ToString().c_str());
+  }
+}
+
+void Daemon::SyncIoWatches() {
+  std::set<int> want;
+  if (engine_ && engine_->backend->device()) {
+    for (int fd : engine_->backend->device()->Fds()) want.insert(fd);
+  }
+  for (auto it = io_watches_.begin(); it != io_watches_.end();) {
+    it = want.count(it->first) ? std::next(it) : io_watches_.erase(it);
+  }
+  for (int fd : want) {
+    if (io_watches_.count(fd)) continue;
+    // The callback reads, then lets the timer run the step: a step may drop this very watch.
+    auto watch = loop_->AddIo(fd, EPOLLIN, [this, fd](uint32_t) {
+      if (!engine_ || !engine_->backend->device()) return;
+      engine_->backend->device()->OnReadable(fd, engine_->backend->ToBackend(NowS()));
+      (void)wake_.ArmAt(loop_->NowUsec());
+    });
+    if (!watch) {
+      Log(LogLevel::kError, "%s", watch.error().ToString().c_str());
+      continue;
+    }
+    io_watches_.emplace(fd, std::move(*watch));
+  }
+}
+
+Result<sd::PosteriorGrid> Daemon::Posterior(uint32_t max_cells) const {
+  if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
+  const core::Pipeline& pipeline = *engine_->pipeline;
+  const std::optional<core::Fix>& fix = pipeline.last_fix();
+  const int level_index = fix ? std::max(0, pipeline.grid().LevelIndex(fix->level)) : 0;
+  sd::PosteriorGrid grid =
+      DownsamplePosterior(pipeline.grid(), pipeline.posterior().values(), level_index,
+                          std::min(max_cells, config_.daemon.max_posterior_cells));
+  if (fix) grid.timestamp_usec = RealtimeUsec(fix->t_s);
+  return grid;
+}
+
+Result<void> Daemon::Reload() {
+  sd::NotifyReloading("reloading the configuration and the site");
+  Log(LogLevel::kInfo, "reloading the configuration and the site");
+  auto fail = [this](const core::Error& error) -> Result<void> {
+    Log(LogLevel::kError, "reload failed, keeping the running configuration: %s",
+        error.ToString().c_str());
+    sd::NotifyReady(StatusLine());
+    return error;
+  };
+  Result<Config> config = LoadSettings(command_line_);
+  if (!config) return fail(config.error());
+  // The same backend settings keep the running radio (a replay goes on where it was).
+  const bool same_backend = engine_ && KeyOf(config->daemon) == KeyOf(config_.daemon);
+  Result<std::unique_ptr<Engine>> engine =
+      StartEngine(*config, same_backend ? &engine_->backend : nullptr);
+  if (engine) {
+    engine_ = std::move(*engine);
+    site_name_ = engine_->pipeline->site().name;
+    unavailable_.clear();
+  } else if (engine.error().code == ErrorCode::kUnsupported) {
+    if (auto unavailable = BecomeUnavailable(engine.error(), *config); !unavailable) {
+      return fail(unavailable.error());
+    }
+  } else {
+    return fail(engine.error());
+  }
+  config_ = std::move(*config);
+  SyncIoWatches();
+  Housekeeping(NowS());
+  Schedule();
+  sd::NotifyReady(StatusLine());
+  Log(LogLevel::kInfo, "reloaded: %s backend, site '%s'", config_.daemon.backend.c_str(),
+      site_name_.c_str());
+  return core::Ok();
+}
+
+}  // namespace rttloc::daemon

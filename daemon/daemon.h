@@ -1,0 +1,89 @@
+// rttlocd's wiring (DESIGN.md sec. 1, 5-7): one sd-event loop drives the Locator in real time
+// (its NextWakeup becomes a timer, a hardware radio's descriptors become I/O sources), publishes
+// every fix and the AP table through the D-Bus service, keeps the Manager's State and the service
+// manager's STATUS= current, and reloads configuration and site on SIGHUP or Manager.Reload.
+// Start-up order: configuration, site and backend (bad input stops here with one line), then the
+// loop and signals, the bus and its objects, the name, READY=1.
+#ifndef RTTLOC_DAEMON_DAEMON_H_
+#define RTTLOC_DAEMON_DAEMON_H_
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/locator.h"
+#include "core/pipeline.h"
+#include "core/result.h"
+#include "daemon/backend.h"
+#include "daemon/config.h"
+#include "systemd/event_loop.h"
+#include "systemd/locator_service.h"
+
+namespace rttloc::daemon {
+
+// What the command line says; each given option overrides the configuration file's key.
+struct CommandLine {
+  std::string config_path;  // empty: $CONFIGURATION_DIRECTORY/rttlocd.conf or the built-in path
+  bool config_required = false;  // --config given: the file must exist
+  std::optional<std::string> backend, replay, site, bus;
+  std::optional<double> speed;
+};
+
+// The configuration file's path when the command line names none.
+std::string DefaultConfigPath();
+// Reads the configuration (built-in defaults when the default file does not exist) and applies the
+// command line. Relative Site= and Replay= paths are taken from the configuration file's folder,
+// command-line ones from the working directory.
+core::Result<Config> LoadSettings(const CommandLine& command_line);
+
+class Daemon {
+ public:
+  static core::Result<std::unique_ptr<Daemon>> Create(const CommandLine& command_line);
+  ~Daemon();
+  // Runs until SIGTERM or SIGINT; the exit code.
+  int Run();
+
+ private:
+  struct Engine;
+  Daemon() = default;
+
+  // A pipeline on `config`'s site and a backend: a new one, or `*reuse` (taken only on success).
+  core::Result<std::unique_ptr<Engine>> StartEngine(const Config& config,
+                                                    std::unique_ptr<Backend>* reuse);
+  // No radio here (`why`): no engine, the configured site's name kept for SiteName.
+  core::Result<void> BecomeUnavailable(const core::Error& why, const Config& config);
+  core::Result<void> SetUpBus();
+  double NowS() const;
+  uint64_t RealtimeUsec(double backend_s) const;
+  void Step();
+  void Housekeeping(double host_now_s);
+  void Schedule();
+  void SyncIoWatches();
+  void Publish(const core::Fix& fix);
+  core::Result<void> Reload();
+  std::string StatusLine() const;
+  sd::ManagerInfo ManagerState(double host_now_s) const;
+  core::Result<sd::PosteriorGrid> Posterior(uint32_t max_cells) const;
+
+  CommandLine command_line_;
+  Config config_;
+  std::unique_ptr<sd::EventLoop> loop_;
+  std::unique_ptr<Engine> engine_;
+  std::string site_name_;    // also without an engine (unsupported backend)
+  std::string unavailable_;  // why there is no engine
+  std::string unavailable_state_ = "unsupported";
+  sd::SdBusPtr bus_;
+  std::unique_ptr<sd::LocatorService> service_;
+  sd::Timer wake_;
+  std::map<int, sd::IoWatch> io_watches_;
+  sd::SignalWatch sigterm_, sigint_, sighup_;
+  double next_housekeeping_s_ = 0.0;
+  std::string last_status_;
+  double last_error_log_s_ = -1e9;
+  size_t suppressed_errors_ = 0;
+};
+
+}  // namespace rttloc::daemon
+
+#endif  // RTTLOC_DAEMON_DAEMON_H_

@@ -1,0 +1,126 @@
+#include "daemon/snapshot.h"
+
+#include <gtest/gtest.h>
+
+#include <numeric>
+
+#include "tests/core/test_sites.h"
+
+namespace rttloc::daemon {
+namespace {
+
+using core::testing::Mac;
+using core::testing::MakeAp;
+
+core::Site TwoApSite() {
+  core::Site site = core::testing::OpenSite(20, 10);
+  site.floors = {{0, 0.0, "ground"}, {1, 4.0, "first"}};
+  site.aps = {MakeAp("a", 2, 3, 2.5, {"aa:00:00:00:00:01", "aa:00:00:00:00:11"}),
+              MakeAp("b", 18, 7, 2.5, {"aa:00:00:00:00:02"})};
+  site.aps[1].level = 1;
+  return site;
+}
+
+uint64_t FakeRealtime(double t_s) { return 1'000'000'000 + static_cast<uint64_t>(t_s * 1e6); }
+
+class FixedTruth : public core::TruthSource {
+ public:
+  std::optional<core::TruthEvent> TruthAt(double t_s) const override {
+    if (t_s != 5.0) return std::nullopt;
+    core::TruthEvent truth;
+    truth.t_s = t_s;
+    truth.position = {6.0, 4.0, 1.2};
+    return truth;
+  }
+};
+
+TEST(SnapshotTest, AccessPointsAreThoseSeenRecentlyWithTheirScanFacts) {
+  auto pipeline = core::Pipeline::Create(TwoApSite(), core::PipelineOptions{});
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  core::ScanEvent scan;
+  scan.t_s = 10.0;
+  scan.bss = {core::ScanBss{Mac("aa:00:00:00:00:11"), 5180, -60.0, "x", true, 20},
+              core::ScanBss{Mac("aa:00:00:00:00:02"), 2412, -70.0, "x", false, 20},
+              core::ScanBss{Mac("ff:00:00:00:00:09"), 2412, -70.0, "not in site", false, 20}};
+  (*pipeline)->OnScan(scan);
+  const std::vector<sd::AccessPointInfo> aps =
+      MakeAccessPoints(**pipeline, 20.0, 60.0, FakeRealtime);
+  ASSERT_EQ(aps.size(), 2u);  // the unseen BSSID and the foreign one have no object
+  const sd::AccessPointInfo& a = aps[0];
+  EXPECT_EQ(a.hex12, "aa0000000011");
+  EXPECT_EQ(a.address, "aa:00:00:00:00:11");
+  EXPECT_EQ(a.id, "a");
+  EXPECT_EQ(a.frequency_mhz, 5180u);
+  EXPECT_EQ(a.band, "5g-low");
+  EXPECT_EQ(a.state, "candidate");
+  EXPECT_EQ(a.last_seen_usec, FakeRealtime(10.0));
+  EXPECT_EQ(a.last_range_m, sd::kUnknown);
+  EXPECT_EQ(a.offset_m, sd::kUnknown);
+  EXPECT_DOUBLE_EQ(a.z_m, 2.5);
+  const sd::AccessPointInfo& b = aps[1];
+  EXPECT_EQ(b.band, "2g4");
+  EXPECT_EQ(b.level, 1);
+  EXPECT_DOUBLE_EQ(b.z_m, 6.5);  // absolute: floor 4 m + 2.5 m
+  EXPECT_TRUE(MakeAccessPoints(**pipeline, 71.0, 60.0, FakeRealtime).empty());
+}
+
+TEST(SnapshotTest, AFixCountsApsNotBssidsAndCarriesGeorefAndTruth) {
+  core::Site site = TwoApSite();
+  site.georef = core::Georef{42.0, -71.0, 10.0, 0.0};
+  auto pipeline = core::Pipeline::Create(site, core::PipelineOptions{});
+  ASSERT_TRUE(pipeline.has_value());
+  core::Fix fix;
+  fix.t_s = 5.0;
+  fix.position_m = {6.0, 7.0};
+  fix.z_m = 1.2;
+  fix.accuracy_m = 1.5;
+  fix.used = {Mac("aa:00:00:00:00:01"), Mac("aa:00:00:00:00:11"), Mac("aa:00:00:00:00:02")};
+  FixedTruth truth;
+  const sd::PositionFix out = MakePositionFix(fix, **pipeline, 123, &truth);
+  EXPECT_EQ(out.timestamp_usec, 123u);
+  EXPECT_EQ(out.used_aps, 2u);
+  EXPECT_DOUBLE_EQ(out.x_m, 6.0);
+  EXPECT_NEAR(out.latitude_deg, 42.0 + 6.0 / 111069.0, 1e-6);  // x is north at heading 0
+  EXPECT_DOUBLE_EQ(out.altitude_m, 11.2);
+  ASSERT_TRUE(out.source_time_s.has_value());
+  EXPECT_DOUBLE_EQ(*out.source_time_s, 5.0);
+  ASSERT_TRUE(out.truth.has_value());
+  EXPECT_DOUBLE_EQ(out.truth->error_m, 3.0);
+
+  fix.t_s = 6.0;  // no truth then; no georef without a georeferenced site
+  const sd::PositionFix plain = MakePositionFix(fix, **pipeline, 0, &truth);
+  EXPECT_FALSE(plain.truth.has_value());
+  auto ungeoreferenced = core::Pipeline::Create(TwoApSite(), core::PipelineOptions{});
+  ASSERT_TRUE(ungeoreferenced.has_value());
+  EXPECT_EQ(MakePositionFix(fix, **ungeoreferenced, 0, nullptr).latitude_deg, sd::kUnknown);
+}
+
+TEST(SnapshotTest, DownsamplingSumsBlocksAndKeepsTheMass) {
+  core::Site site = core::testing::OpenSite(5, 3.5);  // 10 x 7 cells of 0.5 m
+  auto map = core::GridMap::Build(site, core::GridOptions{});
+  ASSERT_TRUE(map.has_value()) << map.error().ToString();
+  ASSERT_EQ(map->nx(), 10);
+  ASSERT_EQ(map->ny(), 7);
+  std::vector<float> values(map->cell_count());
+  std::iota(values.begin(), values.end(), 0.0f);  // cell index as its value
+  const sd::PosteriorGrid full = DownsamplePosterior(*map, values, 0, 1000);
+  EXPECT_EQ(full.width, 10u);
+  EXPECT_EQ(full.height, 7u);
+  EXPECT_DOUBLE_EQ(full.cell_m, 0.5);
+  EXPECT_DOUBLE_EQ(full.values[13], 13.0);
+
+  const sd::PosteriorGrid coarse = DownsamplePosterior(*map, values, 0, 20);
+  EXPECT_EQ(coarse.width, 5u);  // 2 x 2 blocks: 5 x 4 = 20 cells
+  EXPECT_EQ(coarse.height, 4u);
+  EXPECT_DOUBLE_EQ(coarse.cell_m, 1.0);
+  EXPECT_DOUBLE_EQ(coarse.values[0], 0 + 1 + 10 + 11);
+  EXPECT_DOUBLE_EQ(coarse.values[4 + 5 * 3], 68 + 69);  // the last row is half a block
+  const double total = std::accumulate(coarse.values.begin(), coarse.values.end(), 0.0);
+  EXPECT_DOUBLE_EQ(total, 69.0 * 70.0 / 2.0);
+
+  const sd::PosteriorGrid one = DownsamplePosterior(*map, values, 0, 1);
+  EXPECT_EQ(one.width * one.height, 1u);
+}
+
+}  // namespace
+}  // namespace rttloc::daemon
