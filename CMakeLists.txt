@@ -91,6 +91,7 @@ add_library(rttloc_nl80211 STATIC
   nl80211/netlink.cpp
   nl80211/netlink_channel.cpp
   nl80211/nl80211_radio.cpp
+  nl80211/range_tool.cpp
 )
 add_library(rttloc::nl80211 ALIAS rttloc_nl80211)
 target_link_libraries(rttloc_nl80211 PUBLIC rttloc::core PRIVATE PkgConfig::LIBNL_GENL rttloc_flags)

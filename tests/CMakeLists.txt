@@ -44,11 +44,11 @@ rttloc_test(nelder_mead_test core/nelder_mead_test.cpp LIBS rttloc::core)
 rttloc_test(calibration_test core/calibration_test.cpp LIBS rttloc::core)
 rttloc_test(config_test daemon/config_test.cpp LIBS rttloc_config)
 
-
 rttloc_test(nl80211_attr_test nl80211/attr_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_codec_test nl80211/codec_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_planner_test nl80211/ftm_planner_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_radio_test nl80211/nl80211_radio_test.cpp LIBS rttloc::nl80211)
+add_subdirectory(kernel)  # nl80211-owned: the real-kernel test's guest programs
 
 # core/ must stay pure: no libnl, sd-bus or inih include may appear in it.
 add_test(NAME core_is_pure

@@ -1,0 +1,39 @@
+// One-shot use of the backend for command-line tools (`rttlocctl range`, the kernel-test probe):
+// wait until the device is known, scan, range once, print like `iw dev X measurement ftm_request`
+// but with signed RSSI and metres. Blocks in poll(2): for tools only, never for the daemon.
+#ifndef RTTLOC_NL80211_RANGE_TOOL_H_
+#define RTTLOC_NL80211_RANGE_TOOL_H_
+
+#include <optional>
+#include <string>
+
+#include "core/ranging.h"
+#include "core/result.h"
+#include "nl80211/nl80211_radio.h"
+
+namespace rttloc::nl80211 {
+
+double BoottimeSeconds();  // CLOCK_BOOTTIME, the backend's clock
+
+// Runs the radio's loop until `done` holds or `timeout_s` passes; returns the events seen.
+std::vector<core::RadioEvent> RunUntil(
+    Nl80211Radio& radio, double timeout_s,
+    const std::function<bool(const std::vector<core::RadioEvent>&)>& done);
+
+// Waits for discovery (the device list and capabilities): true once the radio knows its device.
+bool WaitForDevice(Nl80211Radio& radio, double timeout_s);
+
+core::Result<core::ScanEvent> ScanOnce(Nl80211Radio& radio, double timeout_s);
+core::Result<core::RangeEvent> RangeOnce(Nl80211Radio& radio, const core::RangeRequest& request,
+                                         double timeout_s);
+core::Result<core::RangeEvent> RawRangeOnce(Nl80211Radio& radio, const PmsrStartRequest& request,
+                                            double timeout_s);
+
+// "Peer 02:00:00:00:00:00: status=success @12.345678 s [boottime]" then one indented line of
+// measurements per peer.
+std::string FormatRangeEvent(const core::RangeEvent& event);
+std::string FormatDevice(const Nl80211Radio& radio);
+
+}  // namespace rttloc::nl80211
+
+#endif  // RTTLOC_NL80211_RANGE_TOOL_H_

@@ -1,0 +1,37 @@
+#!/bin/sh
+# Checks on bookworm's 6.1, whose mac80211_hwsim has no peer measurement: the scan path and its IEs,
+# the split wiphy dump, the documented `unsupported` state, and the kernel's -EOPNOTSUPP.
+echo "CHECKS 4"
+pass() { echo "RESULT PASS $1"; }
+fail() { echo "RESULT FAIL $1: $2"; }
+check() {  # <name> <file> <pattern>
+  if grep -qE "$3" "$2"; then pass "$1"; else fail "$1" "no line matching '$3'"; sed 's/^/INFO   /' "$2"; fi
+}
+
+insmod /lib/modules/mac80211_hwsim.ko radios=2
+sleep 1
+hostapd -B /etc/hostapd-0.conf >/tmp/hostapd.log 2>&1 || { echo "INFO hostapd failed"; cat /tmp/hostapd.log; }
+ip link set wlan1 up
+sleep 3
+
+rttloc-kprobe --iface wlan1 scan >/tmp/scan.txt 2>&1
+check "6.1 scan finds the AP (BSSID, frequency, SSID, FTM bit)" /tmp/scan.txt \
+  '^bss 02:00:00:00:00:00 freq 2412 signal -30.0 bw 20 ftm 1 ssid rttloc-ap0$'
+check "6.1 capabilities read from the split wiphy dump (no FTM initiator)" /tmp/scan.txt \
+  '^device wlan1 ifindex [0-9]+ address 02:00:00:00:01:00 wiphy 1 ftm_initiator no max_peers 0 bandwidths - state unsupported$'
+
+rttloc-kprobe --iface wlan1 locate /etc/site.json 4 >/tmp/locate.txt 2>&1
+# The pipeline, told by Capabilities() that no mode can be ranged, asks for nothing; the radio
+# reports the state with its reason and keeps scanning (RSSI stays available).
+if grep -q '^health unsupported: wlan1 (phy1): the driver offers no FTM initiator (no peer-measurement' /tmp/locate.txt &&
+   grep -qE '^counters scans [1-9][0-9]* measurements 0 ' /tmp/locate.txt &&
+   ! grep -q '^fix ' /tmp/locate.txt; then
+  pass "6.1 ranging reports the documented unsupported state"
+else
+  fail "6.1 ranging reports the documented unsupported state" "see below"
+  sed 's/^/INFO   /' /tmp/locate.txt | head -40
+fi
+
+rttloc-kprobe --iface wlan1 raw 02:00:00:00:00:00 2412 20 >/tmp/raw.txt 2>&1
+check "6.1 PEER_MEASUREMENT_START is refused with EOPNOTSUPP" /tmp/raw.txt \
+  'reason: PEER_MEASUREMENT_START: Operation not supported \(-95\)'
