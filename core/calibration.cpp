@@ -155,10 +155,82 @@ std::vector<OffsetFit> MedianOffsets(const std::vector<CalibrationSample>& sampl
   return fits;
 }
 
+namespace {
+
+// The fit keeps soft_m at or below this: beyond it the model is additive over any indoor range.
+constexpr double kMaxSoftM = 20.0;
+
+// Nelder-Mead on the shape and every group's offset together (they are strongly coupled: a larger
+// offset trades against a larger ratio), restarted until it stops improving; then each offset is
+// polished and given its interval by a one-dimensional fit.
+TwoSidedModelFit FitFromStart(const SampleGroups& groups, size_t count,
+                              const TwoSidedModelParams& start) {
+  // Parameters: log(ratio_right - ratio_left), log width_left, log width_right, log soft_m,
+  // logit(outlier weight / 0.5), then one offset per group. ratio_left stays where the caller put
+  // it (1: the corrected range is rarely below the distance, Horn's lower bound); fitting it too
+  // would leave a ridge along which offset and ratio trade off and the offset means nothing.
+  auto to_params = [&start](const Eigen::VectorXd& v) {
+    TwoSidedModelParams params = start;
+    params.ratio_right = start.ratio_left + std::exp(v[0]);
+    params.width_left = std::exp(v[1]);
+    params.width_right = std::exp(v[2]);
+    params.soft_m = std::exp(v[3]);
+    params.outliers.weight = 0.5 / (1.0 + std::exp(-v[4]));
+    return params;
+  };
+  const int shape_size = 5;
+  Eigen::VectorXd v(shape_size + static_cast<int>(groups.size()));
+  const double weight = std::clamp(start.outliers.weight, 1e-4, 0.49);
+  v.head(shape_size) << std::log(std::max(1e-3, start.ratio_right - start.ratio_left)),
+      std::log(start.width_left), std::log(start.width_right),
+      std::log(std::clamp(start.soft_m, 0.05, kMaxSoftM)), std::log(weight / (0.5 - weight));
+  int index = shape_size;
+  for (const auto& [key, group] : groups) v[index++] = OffsetGuess(group, RangingMode::kTwoSided);
+  auto nll = [&](const Eigen::VectorXd& x) {
+    const TwoSidedModelParams params = to_params(x);
+    if (!params.Validate() || params.width_left > 1.0 || params.width_right > 2.0 ||
+        params.soft_m > kMaxSoftM) {
+      return HUGE_VAL;
+    }
+    const TwoSidedRatioModel model(params);
+    double total = 0.0;
+    int i = shape_size;
+    for (const auto& [key, group] : groups) total += NegativeLogLikelihood(group, model, x[i++]);
+    return total;
+  };
+  Eigen::VectorXd step = Eigen::VectorXd::Constant(v.size(), 0.3);
+  step[4] = 0.5;
+  TwoSidedModelFit fit;
+  double previous = INFINITY;
+  for (int restart = 0; restart < 4; ++restart) {
+    const NelderMeadResult result = MinimizeNelderMead(nll, v, step, {3000, 1e-10});
+    v = result.x;
+    fit.evaluations += result.evaluations;
+    if (previous - result.value < 1e-7 * std::fabs(result.value)) break;
+    previous = result.value;
+  }
+  fit.params = to_params(v);
+  const TwoSidedRatioModel model(fit.params);
+  double total = 0.0;
+  index = shape_size;
+  for (const auto& [key, group] : groups) {
+    OffsetFit offset = FitOneOffset(group, model, v[index++]);
+    offset.group = key.first;
+    offset.key = key.second;
+    total += NegativeLogLikelihood(group, model, offset.offset_m);
+    fit.offsets.push_back(offset);
+  }
+  fit.mean_log_likelihood = -total / static_cast<double>(count);
+  fit.samples = count;
+  return fit;
+}
+
+}  // namespace
+
 Result<TwoSidedModelFit> FitTwoSidedModel(const std::vector<CalibrationSample>& samples,
                                           const TwoSidedModelParams& start) {
   RTTLOC_RETURN_IF_ERROR(start.Validate());
-  SampleGroups groups = GroupSamples(samples, RangingMode::kTwoSided);
+  const SampleGroups groups = GroupSamples(samples, RangingMode::kTwoSided);
   size_t count = 0;
   for (const auto& [key, group] : groups) count += group.size();
   if (count < 200) {
@@ -166,65 +238,22 @@ Result<TwoSidedModelFit> FitTwoSidedModel(const std::vector<CalibrationSample>& 
                      "need at least 200 two-sided ranges with truth to fit the model, have " +
                          std::to_string(count));
   }
-  // Parameters: ratio_left, log(ratio_right - ratio_left), log width_left, log width_right,
-  // log soft_m, logit(outlier weight / 0.5).
-  auto to_params = [&start](const Eigen::VectorXd& v) {
-    TwoSidedModelParams params = start;
-    params.ratio_left = v[0];
-    params.ratio_right = v[0] + std::exp(v[1]);
-    params.width_left = std::exp(v[2]);
-    params.width_right = std::exp(v[3]);
-    params.soft_m = std::exp(v[4]);
-    params.outliers.weight = 0.5 / (1.0 + std::exp(-v[5]));
-    return params;
-  };
-  Eigen::VectorXd v(6);
-  const double weight = std::clamp(start.outliers.weight, 1e-4, 0.49);
-  v << start.ratio_left, std::log(std::max(1e-3, start.ratio_right - start.ratio_left)),
-      std::log(start.width_left), std::log(start.width_right),
-      std::log(std::max(0.05, start.soft_m)), std::log(weight / (0.5 - weight));
-  std::map<std::pair<int, OffsetKey>, double> offsets;
-  for (const auto& [key, group] : groups) offsets[key] = OffsetGuess(group, RangingMode::kTwoSided);
-
-  TwoSidedModelFit fit;
-  double previous = INFINITY;
-  for (int round = 0; round < 6; ++round) {
-    auto nll = [&](const Eigen::VectorXd& x) {
-      const TwoSidedModelParams params = to_params(x);
-      if (!params.Validate() || params.width_left > 1.0 || params.width_right > 2.0 ||
-          params.soft_m > 20.0) {
-        return HUGE_VAL;
-      }
-      const TwoSidedRatioModel model(params);
-      double total = 0.0;
-      for (const auto& [key, group] : groups)
-        total += NegativeLogLikelihood(group, model, offsets[key]);
-      return total;
-    };
-    Eigen::VectorXd step(6);
-    step << 0.05, 0.3, 0.3, 0.3, 0.3, 0.5;
-    const NelderMeadResult shape = MinimizeNelderMead(nll, v, step, {1500, 1e-9});
-    v = shape.x;
-    fit.evaluations += shape.evaluations;
-    const TwoSidedRatioModel model(to_params(v));
-    fit.offsets.clear();
-    for (const auto& [key, group] : groups) {
-      OffsetFit offset = FitOneOffset(group, model, offsets[key]);
-      offset.group = key.first;
-      offset.key = key.second;
-      offsets[key] = offset.offset_m;
-      fit.offsets.push_back(offset);
-    }
-    double total = 0.0;
-    for (const auto& [key, group] : groups)
-      total += NegativeLogLikelihood(group, model, offsets[key]);
-    fit.mean_log_likelihood = -total / static_cast<double>(count);
-    if (previous - total < 1e-6 * std::fabs(total)) break;
-    previous = total;
+  // The likelihood has separate basins for ratio-like (small soft_m) and additive (large soft_m)
+  // errors: start in each, and from the caller's parameters, and keep the best.
+  TwoSidedModelParams ratio_like = start, additive = start;
+  ratio_like.width_left = 0.02, ratio_like.ratio_right = start.ratio_left + 0.15;
+  ratio_like.width_right = 0.08, ratio_like.soft_m = 0.5, ratio_like.outliers.weight = 0.02;
+  additive = ratio_like;
+  additive.soft_m = kMaxSoftM / 2;
+  std::optional<TwoSidedModelFit> best;
+  int evaluations = 0;
+  for (const TwoSidedModelParams& from : {start, ratio_like, additive}) {
+    TwoSidedModelFit fit = FitFromStart(groups, count, from);
+    evaluations += fit.evaluations;
+    if (!best || fit.mean_log_likelihood > best->mean_log_likelihood) best = std::move(fit);
   }
-  fit.params = to_params(v);
-  fit.samples = count;
-  return fit;
+  best->evaluations = evaluations;
+  return *best;
 }
 
 }  // namespace rttloc::core

@@ -56,9 +56,10 @@ struct TwoSidedModelFit {
   int evaluations = 0;
 };
 
-// Joint fit of the two-sided shape (ratio_left/right, width_left/right, soft_m, outlier weight; the
-// outlier span stays as given) and the two-sided offsets, alternating Nelder-Mead on the shape with
-// one-dimensional searches on the offsets. Needs at least 200 two-sided samples.
+// Joint maximum-likelihood fit of the two-sided shape (ratio_right, width_left/right, soft_m and
+// the outlier weight; ratio_left and the outlier span stay as given) and the two-sided offsets,
+// from three starts (the given parameters, a ratio-like and an additive-like shape), keeping the
+// most likely. soft_m is kept at or below 20 m. Needs at least 200 two-sided samples.
 Result<TwoSidedModelFit> FitTwoSidedModel(const std::vector<CalibrationSample>& samples,
                                           const TwoSidedModelParams& start);
 

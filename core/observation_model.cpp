@@ -128,7 +128,7 @@ double TwoSidedRatioModel::Shape(double ratio) const {
 double TwoSidedRatioModel::Density(double y_m, double x_m) const {
   const double scale = std::sqrt(x_m * x_m + params_.soft_m * params_.soft_m);
   double core = 0.0;
-  if (scale > 0.0) core = Shape(y_m / scale) * inverse_normaliser_ / scale;
+  if (scale > 0.0) core = Shape(1.0 + (y_m - x_m) / scale) * inverse_normaliser_ / scale;
   return (1.0 - params_.outliers.weight) * core + params_.outliers.Density();
 }
 
@@ -148,7 +148,7 @@ void TwoSidedRatioModel::Tabulate(double y_m, double step_m, std::span<float> ou
   const double highest = params_.ratio_right + kNegligibleExponent * params_.width_right;
   for (size_t k = 0; k < out.size(); ++k) {
     const double inverse_scale = cached_inverse_scale_[k];
-    const double ratio = y_m * inverse_scale;
+    const double ratio = 1.0 + (y_m - static_cast<double>(k) * step_m) * inverse_scale;
     double density = floor;
     if (std::isfinite(inverse_scale) && ratio > lowest && ratio < highest) {
       density += weight * Shape(ratio) * inverse_scale;

@@ -66,20 +66,21 @@ class OneSidedModel final : public ObservationModel {
   mutable std::vector<double> cached_mean_m_, cached_inverse_sigma_;
 };
 
-// Two-sided RTT: Horn's "double exponential" on the ratio rho = y / x, flat-topped between
+// Two-sided RTT: Horn's "double exponential" on the ratio of range to distance, flat-topped between
 // ratio_left and ratio_right, with a fast exponential fall to the left and a slow one to the right:
 //   f(rho) = 1 / (1 + exp(-(rho - ratio_left) / width_left) + exp((rho - ratio_right) /
-//   width_right)), p(y | x) = f(y / x_s) / (x_s Z),  x_s = sqrt(x^2 + soft_m^2),  Z = integral of f
-//   over rho > 0.
-// soft_m keeps the density finite next to an AP, where the ratio is ill-defined and an absolute
-// error floor dominates. The defaults are fitted on data/rtt-walks (docs/models.md says how).
+//   width_right)) rho = 1 + (y - x) / x_s,  x_s = sqrt(x^2 + soft_m^2),  p(y | x) = f(rho) / (x_s
+//   Z),
+// Z the integral of f. With soft_m = 0, rho = y / x exactly (Horn's ratio). soft_m > 0 makes the
+// spread absolute near an AP, where a ratio is ill-defined and a fixed error floor dominates.
+// The defaults are fitted on data/rtt-walks (docs/models.md says how).
 struct TwoSidedModelParams {
   double ratio_left = 1.0;
-  double width_left = 0.02;
-  double ratio_right = 1.15;
-  double width_right = 0.08;
-  double soft_m = 1.0;
-  OutlierFloor outliers;
+  double width_left = 0.01877;
+  double ratio_right = 1.007;
+  double width_right = 0.09012;
+  double soft_m = 11.81;
+  OutlierFloor outliers{0.003116, 200.0};
 
   Result<void> Validate() const;
 };

@@ -158,8 +158,19 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
   return fix;
 }
 
+double Pipeline::WalkingSpeed(double t_s) const {
+  const MotionOptions& motion = options_.motion;
+  if (!motion.adaptive_speed || track_.empty()) return motion.speed_mps;
+  const auto& [oldest_t, oldest] = track_.front();
+  const auto& newest = track_.back().second;
+  // Until a whole window has passed the filter may still be converging: allow full speed.
+  if (t_s - oldest_t < 0.5 * motion.speed_window_s) return motion.speed_mps;
+  const double moved_mps = (newest - oldest).norm() / (t_s - oldest_t);
+  return std::clamp(motion.adaptive_margin * moved_mps, motion.min_speed_mps, motion.speed_mps);
+}
+
 std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
-  transition_.Predict(posterior_, dt_s);
+  transition_.Predict(posterior_, dt_s, WalkingSpeed(t_s));
   if (rates_.empty()) return std::nullopt;
   const GridPosterior::UpdateStats stats = posterior_.Update(rates_);
   if (stats.reset) ++counters_.posterior_resets;
@@ -171,6 +182,10 @@ std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
   fix.z_m = fix.estimate.z_m;
   fix.level = fix.estimate.level;
   fix.accuracy_m = fix.estimate.accuracy_m;
+  track_.emplace_back(t_s, fix.estimate.mean_m);
+  while (track_.size() > 1 && t_s - track_.front().first > options_.motion.speed_window_s) {
+    track_.pop_front();
+  }
   return fix;
 }
 

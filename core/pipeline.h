@@ -6,6 +6,7 @@
 #ifndef RTTLOC_CORE_PIPELINE_H_
 #define RTTLOC_CORE_PIPELINE_H_
 
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -41,7 +42,7 @@ struct PipelineOptions {
   OneSidedModelParams one_sided;
   TwoSidedModelParams two_sided;
   double rate_step_m = 0.1;        // spacing of the rate vectors' distances
-  double evidence_exponent = 1.0;  // likelihood tempering for correlated range errors
+  double evidence_exponent = 0.3;  // likelihood tempering for correlated range errors
   int burst_size = 2;
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;
@@ -95,6 +96,8 @@ class Pipeline {
   Eigen::Vector3d ApPosition(const ApRecord& record) const;  // absolute
   // The grid's predict + update + estimate for one epoch's usable ranges.
   std::optional<Fix> GridFix(double t_s, double dt_s);
+  // The walking speed for the next prediction (core/transition.h, adaptive speed).
+  double WalkingSpeed(double t_s) const;
   // The least-squares baselines' fix for one epoch.
   std::optional<Fix> MultilaterationFixAt(double t_s);
 
@@ -113,6 +116,7 @@ class Pipeline {
   PipelineCounters counters_;
   std::vector<RateVector> rates_;
   std::vector<RangeObservation> observations_;
+  std::deque<std::pair<double, Eigen::Vector2d>> track_;  // recent (t, estimate) for the speed
   MultilaterationOptions multilateration_;
 };
 

@@ -25,38 +25,47 @@ Result<void> MotionOptions::Validate() const {
     return MakeError(ErrorCode::kInvalidArgument, "per-second probabilities must be 0..1");
   }
   if (!(max_dt_s > 0.0)) return MakeError(ErrorCode::kInvalidArgument, "max dt must be positive");
+  if (!(min_speed_mps >= 0.0 && min_speed_mps <= speed_mps) || !(speed_window_s > 0.0) ||
+      !(adaptive_margin >= 1.0)) {
+    return MakeError(
+        ErrorCode::kInvalidArgument,
+        "adaptive speed wants 0 <= min speed <= speed, a positive window, margin >= 1");
+  }
   return Ok();
 }
 
-double StepVariance(const MotionOptions& options, double dt_s) {
+double StepVariance(const MotionOptions& options, double dt_s, double speed_mps) {
   dt_s = std::clamp(dt_s, 0.0, options.max_dt_s);
-  return options.speed_mps * options.speed_mps * dt_s *
-         std::max(dt_s, options.heading_persistence_s);
+  return speed_mps * speed_mps * dt_s * std::max(dt_s, options.heading_persistence_s);
 }
 
 Transition::Transition(const GridMap& map, const MotionOptions& options)
     : map_(&map), options_(options) {}
 
-void Transition::Predict(GridPosterior& posterior, double dt_s) {
+void Transition::Predict(GridPosterior& posterior, double dt_s, std::optional<double> speed_mps) {
+  const double speed = speed_mps.value_or(options_.speed_mps);
   if (!(dt_s > 0.0)) return;
   dt_s = std::min(dt_s, options_.max_dt_s);
   std::span<float> values = posterior.mutable_values();
-  const double variance_cells = StepVariance(options_, dt_s) / (map_->cell_m() * map_->cell_m());
-  if (variance_cells > 0.0) {
-    // The smallest box whose variance reaches the target, mixed with "stay" to hit it exactly.
-    int radius = 1;
-    while (BoxVariance(radius) < variance_cells) ++radius;
-    radius = std::min(radius, std::max(map_->nx(), map_->ny()));
-    const double weight = std::min(1.0, variance_cells / BoxVariance(radius));
-    SpreadRows(values, radius, weight);
-    SpreadColumns(values, radius, weight);
-  }
+  const double cell2 = map_->cell_m() * map_->cell_m();
+  Spread(values, StepVariance(options_, dt_s, speed) / cell2);
   if (map_->level_count() > 1 && options_.level_change_per_s > 0.0) {
     MixLevels(values, 1.0 - std::exp(-options_.level_change_per_s * dt_s));
   }
   if (options_.relocalize_per_s > 0.0) {
     MixUniform(values, 1.0 - std::exp(-options_.relocalize_per_s * dt_s));
   }
+}
+
+void Transition::Spread(std::span<float> values, double variance_cells) {
+  if (!(variance_cells > 0.0)) return;
+  // The smallest box whose variance reaches the target, mixed with "stay" to hit it exactly.
+  int radius = 1;
+  while (BoxVariance(radius) < variance_cells) ++radius;
+  radius = std::min(radius, std::max(map_->nx(), map_->ny()));
+  const double weight = std::min(1.0, variance_cells / BoxVariance(radius));
+  SpreadRows(values, radius, weight);
+  SpreadColumns(values, radius, weight);
 }
 
 void Transition::SpreadRun(float* line, int begin, int end, int radius, double weight) {

@@ -205,6 +205,24 @@ const std::vector<Key>& Keys() {
     k.push_back(DoubleKey("Motion", "HeadingPersistenceSec", 0.0, 60.0, [](Config& c) -> double& {
       return c.pipeline.motion.heading_persistence_s;
     }));
+    k.push_back(Key{"Motion", "AdaptiveSpeed",
+                    [](Config& c, std::string_view text) -> Result<void> {
+                      if (text != "yes" && text != "no") {
+                        return MakeError(ErrorCode::kInvalidArgument,
+                                         "'" + std::string(text) + "' is not yes or no");
+                      }
+                      c.pipeline.motion.adaptive_speed = text == "yes";
+                      return core::Ok();
+                    },
+                    [](const Config& c) {
+                      return std::string(c.pipeline.motion.adaptive_speed ? "yes" : "no");
+                    }});
+    k.push_back(DoubleKey("Motion", "MinSpeedMetersPerSec", 0.0, 50.0,
+                          [](Config& c) -> double& { return c.pipeline.motion.min_speed_mps; }));
+    k.push_back(DoubleKey("Motion", "SpeedWindowSec", 0.1, 600.0,
+                          [](Config& c) -> double& { return c.pipeline.motion.speed_window_s; }));
+    k.push_back(DoubleKey("Motion", "AdaptiveMargin", 1.0, 10.0,
+                          [](Config& c) -> double& { return c.pipeline.motion.adaptive_margin; }));
     k.push_back(DoubleKey("Motion", "LevelChangePerSec", 0.0, 1.0, [](Config& c) -> double& {
       return c.pipeline.motion.level_change_per_s;
     }));
@@ -214,7 +232,7 @@ const std::vector<Key>& Keys() {
                           [](Config& c) -> double& { return c.pipeline.rate_step_m; }));
     k.push_back(DoubleKey("Model", "EvidenceExponent", 0.01, 1.0,
                           [](Config& c) -> double& { return c.pipeline.evidence_exponent; }));
-    k.push_back(DoubleKey("Model", "OutlierWeight", 0.0, 0.99, [](Config& c) -> double& {
+    k.push_back(DoubleKey("Model", "OneSidedOutlierWeight", 0.0, 0.99, [](Config& c) -> double& {
       return c.pipeline.one_sided.outliers.weight;
     }));
     k.push_back(DoubleKey("Model", "OutlierSpanMeters", 1.0, 10000.0, [](Config& c) -> double& {
@@ -242,6 +260,9 @@ const std::vector<Key>& Keys() {
                           [](Config& c) -> double& { return c.pipeline.two_sided.width_right; }));
     k.push_back(DoubleKey("Model", "TwoSidedSoftMeters", 0.0, 100.0,
                           [](Config& c) -> double& { return c.pipeline.two_sided.soft_m; }));
+    k.push_back(DoubleKey("Model", "TwoSidedOutlierWeight", 0.0, 0.99, [](Config& c) -> double& {
+      return c.pipeline.two_sided.outliers.weight;
+    }));
     k.push_back(Key{"Estimate", "Point",
                     [](Config& c, std::string_view text) -> Result<void> {
                       if (text == "mean") {
@@ -264,9 +285,9 @@ const std::vector<Key>& Keys() {
   return keys;
 }
 
-// The two-sided model shares the outlier floor with the one-sided model: one key sets both.
-void ShareOutlierFloor(Config& config) {
-  config.pipeline.two_sided.outliers = config.pipeline.one_sided.outliers;
+// Both models spread their outliers over the same span: one key sets both.
+void ShareOutlierSpan(Config& config) {
+  config.pipeline.two_sided.outliers.span_m = config.pipeline.one_sided.outliers.span_m;
 }
 
 struct ParseState {
@@ -307,7 +328,7 @@ Result<Config> ParseConfig(std::string_view text, const std::string& source) {
         state.error ? state.error->message : "malformed line (want Key=Value or [Section])";
     return MakeError(ErrorCode::kParse, source + ":" + std::to_string(line) + ": " + message);
   }
-  ShareOutlierFloor(state.config);
+  ShareOutlierSpan(state.config);
   auto valid = state.config.pipeline.Validate();
   if (!valid) return MakeError(ErrorCode::kInvalidArgument, source + ": " + valid.error().message);
   auto locator_valid = state.config.locator.Validate();

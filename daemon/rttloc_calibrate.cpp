@@ -88,7 +88,7 @@ int Run(const CalibrateArgs& args) {
                               {"TwoSidedRatioRight", two_sided.ratio_right},
                               {"TwoSidedWidthRight", two_sided.width_right},
                               {"TwoSidedSoftMeters", two_sided.soft_m},
-                              {"OutlierWeight", two_sided.outliers.weight},
+                              {"TwoSidedOutlierWeight", two_sided.outliers.weight},
                               {"samples", fit->samples},
                               {"mean_log_likelihood", fit->mean_log_likelihood},
                               {"evaluations", fit->evaluations}};
@@ -110,8 +110,9 @@ int Run(const CalibrateArgs& args) {
       std::printf("# two-sided model, maximum likelihood over %zu ranges (rttlocd.conf lines):\n",
                   out["two_sided_model"]["samples"].get<size_t>());
       std::printf("[Model]\n");
-      for (const char* key : {"TwoSidedRatioLeft", "TwoSidedWidthLeft", "TwoSidedRatioRight",
-                              "TwoSidedWidthRight", "TwoSidedSoftMeters", "OutlierWeight"}) {
+      for (const char* key :
+           {"TwoSidedRatioLeft", "TwoSidedWidthLeft", "TwoSidedRatioRight", "TwoSidedWidthRight",
+            "TwoSidedSoftMeters", "TwoSidedOutlierWeight"}) {
         std::printf("%s=%.4g\n", key, out["two_sided_model"][key].get<double>());
       }
     }

@@ -109,7 +109,7 @@ TEST(CalibrationTest, MedianOffsetsAreTheMedianExcess) {
 
 TEST(CalibrationTest, TwoSidedModelFitDescribesTheRangesOfItsTruth) {
   TwoSidedModelParams truth;
-  truth.ratio_left = 1.03;
+  truth.ratio_left = 1.0;
   truth.width_left = 0.015;
   truth.ratio_right = 1.12;
   truth.width_right = 0.06;

@@ -50,7 +50,8 @@ TEST(PipelineTest, TwoSidedRangesFromAStillDeviceConvergeOnIt) {
   ASSERT_TRUE(fix.has_value());
   EXPECT_DOUBLE_EQ(fix->t_s, 4.75);
   EXPECT_LT((fix->position_m - device.head<2>()).norm(), 0.5);
-  EXPECT_LT(fix->accuracy_m, 1.5);
+  // Tempered likelihoods (EvidenceExponent) keep the posterior wider than perfect ranges deserve.
+  EXPECT_LT(fix->accuracy_m, 3.0);
   EXPECT_EQ(fix->used.size(), 4u);
   EXPECT_EQ((*pipeline)->counters().used, 80u);
 }

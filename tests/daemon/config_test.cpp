@@ -38,13 +38,14 @@ TEST(ConfigTest, EveryKeyIsDocumentedWithItsTrueDefault) {
 TEST(ConfigTest, ValuesAreApplied) {
   auto config = ParseConfig(
       "[Grid]\nCellMeters=0.25\n[Selection]\nStrategy=rssi\n[Ranging]\nRateHz=2\n"
-      "[Model]\nOutlierWeight=0.05\n[Estimate]\nPoint=mode\n",
+      "[Model]\nOneSidedOutlierWeight=0.05\nOutlierSpanMeters=300\n[Estimate]\nPoint=mode\n",
       "x.conf");
   ASSERT_TRUE(config.has_value()) << config.error().ToString();
   EXPECT_DOUBLE_EQ(config->pipeline.grid.cell_m, 0.25);
   EXPECT_EQ(config->pipeline.selection.strategy, core::SelectionStrategy::kRssi);
   EXPECT_DOUBLE_EQ(config->locator.rate_hz, 2.0);
-  EXPECT_DOUBLE_EQ(config->pipeline.two_sided.outliers.weight, 0.05);  // shared floor
+  EXPECT_DOUBLE_EQ(config->pipeline.one_sided.outliers.weight, 0.05);
+  EXPECT_DOUBLE_EQ(config->pipeline.two_sided.outliers.span_m, 300.0);  // one span for both
   EXPECT_EQ(config->pipeline.point, core::EstimatePoint::kMode);
 }
 
