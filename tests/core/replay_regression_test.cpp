@@ -1,0 +1,80 @@
+// Accuracy regression on a real venue (rtt-walks Laboratory, two-sided FTM): the default engine
+// configuration, with offsets calibrated on one circle (two walks) and evaluated on the other
+// eight, must stay at its measured accuracy with a margin, and beat the robust least-squares
+// baseline as the acceptance in BENCHMARKS.md says. Measured when written: grid median 0.98 m,
+// p90 1.92 m; wls median 1.27 m, p90 2.80 m.
+#include <gtest/gtest.h>
+
+#include "core/calibration.h"
+#include "core/evaluation.h"
+#include "core/import/rtt_walks.h"
+#include "core/replay_session.h"
+
+namespace rttloc::core {
+namespace {
+
+struct Outcome {
+  ErrorStats grid;
+  ErrorStats wls;
+};
+
+Outcome EvaluateLaboratory() {
+  auto venue = ImportRttWalksVenue(std::string(RTTLOC_DATA_DIR) + "/rtt-walks/Laboratory", {});
+  EXPECT_TRUE(venue.has_value()) << venue.error().ToString();
+  if (!venue) return {};
+  const PipelineOptions defaults;
+  std::vector<CalibrationSample> calibration;
+  std::vector<const Replay*> evaluation;
+  for (const RttWalk& walk : venue->walks) {
+    if (walk.relative.rfind("1/", 0) == 0) {
+      auto samples =
+          CollectCalibrationSamples(venue->site, walk.replay, defaults.grid.device_height_m);
+      calibration.insert(calibration.end(), samples.begin(), samples.end());
+    } else {
+      evaluation.push_back(&walk.replay);
+    }
+  }
+  EXPECT_EQ(evaluation.size(), 8u);
+  // Each method gets its own calibration from the same two walks: the grid the maximum-likelihood
+  // offset under its observation model, least squares the median excess.
+  Site grid_site = venue->site, wls_site = venue->site;
+  const OneSidedModel one_sided(defaults.one_sided);
+  const TwoSidedRatioModel two_sided(defaults.two_sided);
+  for (const OffsetFit& fit : FitOffsets(calibration, one_sided, two_sided)) {
+    grid_site.offsets.push_back({fit.key, fit.offset_m});
+  }
+  for (const OffsetFit& fit : MedianOffsets(calibration)) {
+    wls_site.offsets.push_back({fit.key, fit.offset_m});
+  }
+  auto run = [&](const Site& site, PositionMethod method) {
+    PipelineOptions options = defaults;
+    options.method = method;
+    std::vector<double> errors;
+    for (const Replay* replay : evaluation) {
+      auto session = ReplaySession::Create(site, *replay, options, LocatorOptions{});
+      EXPECT_TRUE(session.has_value());
+      if (!session) continue;
+      (*session)->RunToEnd();
+      const auto more = (*session)->Errors();
+      errors.insert(errors.end(), more.begin(), more.end());
+    }
+    return ComputeErrorStats(errors);
+  };
+  return {run(grid_site, PositionMethod::kGrid), run(wls_site, PositionMethod::kWls)};
+}
+
+TEST(ReplayRegressionTest, LaboratoryGridKeepsItsAccuracyAndBeatsTheBaseline) {
+  const Outcome outcome = EvaluateLaboratory();
+  ASSERT_GT(outcome.grid.count, 6000u);
+  ASSERT_GT(outcome.wls.count, 6000u);
+  EXPECT_LT(outcome.grid.median, 1.15);
+  EXPECT_LT(outcome.grid.p90, 2.25);
+  EXPECT_LE(outcome.grid.median, 0.85 * outcome.wls.median);
+  EXPECT_LE(outcome.grid.p90, 0.8 * outcome.wls.p90);
+  std::printf("grid median %.2f p90 %.2f (%zu fixes); wls median %.2f p90 %.2f (%zu fixes)\n",
+              outcome.grid.median, outcome.grid.p90, outcome.grid.count, outcome.wls.median,
+              outcome.wls.p90, outcome.wls.count);
+}
+
+}  // namespace
+}  // namespace rttloc::core
