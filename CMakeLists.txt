@@ -133,7 +133,8 @@ add_library(rttloc_daemon STATIC
 )
 target_compile_definitions(rttloc_daemon PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}"
                                                  RTTLOC_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}")
-target_link_libraries(rttloc_daemon PUBLIC rttloc::core rttloc::systemd rttloc_config
+target_link_libraries(rttloc_daemon PUBLIC rttloc::core rttloc::systemd rttloc::nl80211
+                                           rttloc_config
                                     PRIVATE rttloc_flags)
 add_executable(rttlocd daemon/rttlocd.cpp)
 target_compile_definitions(rttlocd PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}")
@@ -142,6 +143,27 @@ install(TARGETS rttlocd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 add_executable(rttlocctl daemon/rttlocctl.cpp)
 target_link_libraries(rttlocctl PRIVATE rttloc::core rttloc::systemd CLI11::CLI11 rttloc_flags)
 install(TARGETS rttlocctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# etc/ and the API: where Debian expects them with CMAKE_INSTALL_PREFIX=/usr (the configuration in
+# /etc/rttloc, the unit and sysusers file under /usr/lib, the D-Bus policy and activation file
+# under /usr/share/dbus-1); `cmake --install` honours DESTDIR.
+set(RTTLOC_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
+    "where rttlocd.service goes (relative to the prefix, or absolute)")
+set(RTTLOC_SYSUSERS_DIR "lib/sysusers.d" CACHE STRING
+    "where the sysusers.d file for the rttloc user goes (relative to the prefix, or absolute)")
+set(RTTLOC_SBINDIR "${CMAKE_INSTALL_FULL_SBINDIR}")
+set(RTTLOC_DOCDIR "${CMAKE_INSTALL_FULL_DOCDIR}")
+configure_file(etc/rttlocd.service.in ${PROJECT_BINARY_DIR}/etc/rttlocd.service @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/etc/rttlocd.service DESTINATION ${RTTLOC_SYSTEMD_UNIT_DIR})
+install(FILES etc/rttloc.sysusers.conf DESTINATION ${RTTLOC_SYSUSERS_DIR} RENAME rttloc.conf)
+install(FILES etc/dbus-1/org.rttloc.Locator1.conf
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/dbus-1/system.d)
+install(FILES etc/dbus-1/org.rttloc.Locator1.service
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/dbus-1/system-services)
+install(FILES systemd/org.rttloc.Locator1.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/dbus-1/interfaces)
+install(FILES etc/rttlocd.conf DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/rttloc)
+install(FILES etc/sites/boxstore.site.json DESTINATION ${CMAKE_INSTALL_DATADIR}/rttloc/sites)
+install(FILES docs/daemon.md docs/dbus-api.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 if(RTTLOC_BUILD_TESTS)
   enable_testing()

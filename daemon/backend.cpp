@@ -5,6 +5,8 @@
 #include "core/replay_radio.h"
 #include "core/sim/scenario.h"
 #include "core/sim/sim_radio.h"
+#include "nl80211/nl80211_radio.h"
+#include "nl80211/transport.h"
 
 namespace rttloc::daemon {
 
@@ -95,10 +97,15 @@ Result<std::unique_ptr<Backend>> Backend::Open(const DaemonOptions& options, dou
     return backend;
   }
   if (options.backend == "nl80211") {
-    // The hook for issue 4: a core::DeviceRadio made here plugs into the loop unchanged.
-    return MakeError(ErrorCode::kUnsupported,
-                     "the nl80211 backend is not built into this rttlocd yet; use --backend sim "
-                     "or --backend replay");
+    nl80211::Nl80211Options nl;
+    nl.interface = options.interface;
+    auto radio = std::make_unique<nl80211::Nl80211Radio>(nl80211::MakeNetlinkChannelFactory(), nl,
+                                                         host_now_s);
+    backend->backend_start_s_ = host_now_s;
+    backend->speed_ = 1.0;  // hardware keeps real time
+    backend->device_ = radio.get();
+    backend->radio_ = std::move(radio);
+    return backend;
   }
   return MakeError(ErrorCode::kInvalidArgument, "unknown backend '" + options.backend + "'");
 }

@@ -1,9 +1,9 @@
 // rttlocd's backends (DESIGN.md sec. 1, 5): where ranges come from and on what clock. replay plays
 // a recording at real-time pace (or `Speed` times it), starting again at its end when asked; sim
-// runs the built-in simulator closed loop, its walk starting at the host's clock; nl80211 is the
-// hardware (issue 4) and, until that backend is built in, reports itself unsupported. Each backend
-// has its own clock: the loop's clock (CLOCK_BOOTTIME seconds) maps to it by an offset and a
-// speed.
+// runs the built-in simulator closed loop, its walk starting at the host's clock; nl80211 ranges
+// with the machine's Wi-Fi interface (nl80211/nl80211_radio.h, a core::DeviceRadio whose
+// descriptors the daemon's loop watches) in real time. Each backend has its own clock: the loop's
+// clock (CLOCK_BOOTTIME seconds) maps to it by an offset and a speed (1 for hardware).
 #ifndef RTTLOC_DAEMON_BACKEND_H_
 #define RTTLOC_DAEMON_BACKEND_H_
 
@@ -33,8 +33,9 @@ BackendKey KeyOf(const DaemonOptions& options);
 
 class Backend {
  public:
-  // Opens the backend `options` name at host time `host_now_s`. kUnsupported / kNotFound errors
-  // mean "no radio here" (the daemon stays up and says so); others are bad input.
+  // Opens the backend `options` name at host time `host_now_s`. A kUnsupported error means "no
+  // radio here" (the daemon stays up and says so); others are bad input. A hardware backend that
+  // finds no device opens fine and says so through DeviceRadio::Health.
   static core::Result<std::unique_ptr<Backend>> Open(const DaemonOptions& options,
                                                      double host_now_s);
 
@@ -74,8 +75,8 @@ class Backend {
   std::unique_ptr<core::TruthTrack> truth_track_;
 };
 
-// The site a backend runs on: `options.site` if given (relative paths against `base_dir`), else the
-// sim scenario's own site, else the site the replay's header names. Errors name the file.
+// The site a backend runs on: `options.site` if given, else the sim scenario's own site, else the
+// site the replay's header names (nl80211 needs one given). Errors name the file.
 core::Result<core::Site> ResolveSite(const DaemonOptions& options);
 
 }  // namespace rttloc::daemon

@@ -64,3 +64,25 @@ rttloc_test(notify_test systemd/notify_test.cpp LIBS rttloc::systemd)
 rttloc_test(backend_test daemon/backend_test.cpp LIBS rttloc_daemon)
 rttloc_test(georef_test daemon/georef_test.cpp LIBS rttloc_daemon)
 rttloc_test(snapshot_test daemon/snapshot_test.cpp LIBS rttloc_daemon)
+
+# Integration tests: the real programs on private dbus-daemons, driven by clients we did not write
+# (busctl, gdbus, python3-dbus). The system's python3 is the one with python3-dbus.
+find_program(RTTLOC_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+set(RTTLOC_INTEGRATION_ENV
+  RTTLOCD=$<TARGET_FILE:rttlocd> RTTLOCCTL=$<TARGET_FILE:rttlocctl> RTTLOC=$<TARGET_FILE:rttloc>
+  RTTLOC_SOURCE_DIR=${PROJECT_SOURCE_DIR} RTTLOC_BUILD_DIR=${PROJECT_BINARY_DIR}
+  RTTLOC_INSTALL_SYSCONFDIR=${CMAKE_INSTALL_FULL_SYSCONFDIR})
+function(rttloc_integration_test name)
+  add_test(NAME ${name}
+    COMMAND ${RTTLOC_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/${name}.py)
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${RTTLOC_INTEGRATION_ENV}" TIMEOUT 300
+                                          LABELS integration)
+endfunction()
+rttloc_integration_test(replay_venue_test)
+rttloc_integration_test(restart_test)
+rttloc_integration_test(notify_test)
+rttloc_integration_test(bad_input_test)
+rttloc_integration_test(reload_test)
+rttloc_integration_test(install_test)
+rttloc_integration_test(api_doc_test)
+rttloc_integration_test(demo_test)

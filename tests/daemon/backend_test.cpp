@@ -101,13 +101,18 @@ TEST_F(BackendTest, EachLoopShiftsTheRecordingByItsSpanPlusASecond) {
   EXPECT_FALSE((*backend)->truth()->TruthAt(102.0 + 0.5).has_value());
 }
 
-TEST_F(BackendTest, Nl80211IsUnsupportedUntilItIsBuiltIn) {
+TEST_F(BackendTest, Nl80211IsAHardwareRadioInRealTimeAndNeedsASite) {
   DaemonOptions options;
   options.backend = "nl80211";
-  auto backend = Backend::Open(options, 0.0);
-  ASSERT_FALSE(backend.has_value());
-  EXPECT_EQ(backend.error().code, core::ErrorCode::kUnsupported);
-  EXPECT_NE(backend.error().message.find("nl80211"), std::string::npos);
+  options.speed = 3.0;  // ignored: hardware keeps real time
+  auto backend = Backend::Open(options, 50.0);
+  ASSERT_TRUE(backend.has_value()) << backend.error().ToString();
+  EXPECT_NE((*backend)->device(), nullptr);
+  EXPECT_EQ((*backend)->truth(), nullptr);
+  EXPECT_DOUBLE_EQ((*backend)->ToBackend(60.0), 60.0);
+  auto site = ResolveSite(options);
+  ASSERT_FALSE(site.has_value());
+  EXPECT_NE(site.error().message.find("needs a site file"), std::string::npos);
 }
 
 TEST_F(BackendTest, BadRecordingsAreErrorsNamingTheFile) {
@@ -119,6 +124,18 @@ TEST_F(BackendTest, BadRecordingsAreErrorsNamingTheFile) {
   auto no_file = Backend::Open(none, 0.0);
   ASSERT_FALSE(no_file.has_value());
   EXPECT_NE(no_file.error().message.find("--replay"), std::string::npos);
+}
+
+TEST(ExampleSiteTest, TheShippedBoxStoreIsTheSimulatorsSite) {
+  // etc/sites/boxstore.site.json must stay what the sim backend runs on; if the scenario changes,
+  // regenerate it: rttloc simulate --scenario boxstore --seconds 1 --out DIR, copy the site file.
+  auto shipped = core::LoadSite(std::string(RTTLOC_SOURCE_DIR) + "/etc/sites/boxstore.site.json");
+  ASSERT_TRUE(shipped.has_value()) << shipped.error().ToString();
+  DaemonOptions sim;
+  sim.backend = "sim";
+  auto scenario = ResolveSite(sim);
+  ASSERT_TRUE(scenario.has_value());
+  EXPECT_EQ(core::SiteToJson(*shipped), core::SiteToJson(*scenario));
 }
 
 }  // namespace
