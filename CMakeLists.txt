@@ -54,6 +54,7 @@ add_library(rttloc_core STATIC
   core/offsets.cpp
   core/pipeline.cpp
   core/ranging.cpp
+  core/recording_radio.cpp
   core/rate_vector.cpp
   core/replay.cpp
   core/replay_radio.cpp

@@ -45,6 +45,7 @@ rttloc_test(calibration_test core/calibration_test.cpp LIBS rttloc::core)
 rttloc_test(replay_regression_test core/replay_regression_test.cpp LIBS rttloc::core)
 rttloc_test(config_test daemon/config_test.cpp LIBS rttloc_config)
 
+rttloc_test(recording_radio_test core/recording_radio_test.cpp LIBS rttloc::core)
 rttloc_test(nl80211_attr_test nl80211/attr_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_codec_test nl80211/codec_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_planner_test nl80211/ftm_planner_test.cpp LIBS rttloc::nl80211)

@@ -1,0 +1,54 @@
+// The recorder behind `rttlocd --record FILE`: a Radio that passes everything through to the one it
+// wraps and writes each scan and range event it reports in the replay format (DESIGN.md sec. 4),
+// so a real session becomes test data for `--backend replay` and `rttloc evaluate`. When the
+// wrapped radio is a DeviceRadio (nl80211), its descriptors, devices and health pass through too.
+#ifndef RTTLOC_CORE_RECORDING_RADIO_H_
+#define RTTLOC_CORE_RECORDING_RADIO_H_
+
+#include <optional>
+#include <ostream>
+
+#include "core/device.h"
+#include "core/radio.h"
+#include "core/replay.h"
+
+namespace rttloc::core {
+
+class RecordingRadio final : public DeviceRadio {
+ public:
+  // Writes the header at once; `out` must outlive the recorder (it is flushed after each event).
+  RecordingRadio(Radio& inner, std::ostream& out, const ReplayHeader& header);
+
+  RadioCapabilities Capabilities() const override { return inner_.Capabilities(); }
+  Result<void> StartRanging(const RangeRequest& request, double now_s) override {
+    return inner_.StartRanging(request, now_s);
+  }
+  Result<void> StartScan(double now_s) override { return inner_.StartScan(now_s); }
+  bool RangingInFlight() const override { return inner_.RangingInFlight(); }
+  std::optional<double> NextEventTime() const override { return inner_.NextEventTime(); }
+  std::vector<RadioEvent> Poll(double now_s) override;
+  bool Finished() const override { return inner_.Finished(); }
+
+  std::vector<int> Fds() const override { return device_ ? device_->Fds() : std::vector<int>{}; }
+  void OnReadable(int fd, double now_s) override {
+    if (device_) device_->OnReadable(fd, now_s);
+  }
+  std::vector<DeviceInfo> Devices() const override {
+    return device_ ? device_->Devices() : std::vector<DeviceInfo>{};
+  }
+  RadioHealth Health() const override { return device_ ? device_->Health() : RadioHealth{}; }
+
+  size_t events_written() const { return written_; }
+
+ private:
+  Radio& inner_;
+  DeviceRadio* device_;
+  std::ostream& out_;
+  ReplayWriter writer_;
+  std::optional<double> last_t_s_;
+  size_t written_ = 0;
+};
+
+}  // namespace rttloc::core
+
+#endif  // RTTLOC_CORE_RECORDING_RADIO_H_
