@@ -203,7 +203,7 @@ class Bus:
 class Daemon:
     """rttlocd on `bus` with `args`; its stderr goes to a log file."""
 
-    def __init__(self, bus, args, env=None, wait=True):
+    def __init__(self, bus, args, env=None, wait=True, bus_arg=None):
         self.bus = bus
         self.log_path = tempfile.mktemp(prefix="rttlocd-", suffix=".log", dir=bus.dir)
         self.log = open(self.log_path, "w")
@@ -214,7 +214,7 @@ class Daemon:
             full_env.update(env)
         if "--config" not in args:
             args = ["--config", "/dev/null"] + args  # hermetic: not the machine's rttlocd.conf
-        self.proc = spawn([RTTLOCD, "--bus", bus.address] + args, stdout=self.log,
+        self.proc = spawn([RTTLOCD, "--bus", bus_arg or bus.address] + args, stdout=self.log,
                           stderr=subprocess.STDOUT, env=full_env)
         if wait:
             bus.wait_for_owner(True, daemon=self)

@@ -75,5 +75,25 @@ class ReloadTest(unittest.TestCase):
         self.assertEqual(result.returncode, 0, result.stderr)
 
 
+class BusSelectionTest(unittest.TestCase):
+    """--bus system and --bus session find their bus as libsystemd does: through
+    $DBUS_SYSTEM_BUS_ADDRESS and $DBUS_SESSION_BUS_ADDRESS (here pointing at private buses)."""
+
+    def test_system_and_session_buses_by_name(self):
+        for kind, variable in (("system", "DBUS_SYSTEM_BUS_ADDRESS"),
+                               ("session", "DBUS_SESSION_BUS_ADDRESS")):
+            bus = harness.Bus(kind)
+            try:
+                env = {variable: bus.address}
+                daemon = harness.Daemon(bus, ["--backend", "sim"], env=env, bus_arg=kind)
+                result = harness.run([harness.RTTLOCCTL, "--bus", kind, "status"],
+                                     env=dict(os.environ, **env))
+                self.assertEqual(result.returncode, 0, result.stderr)
+                self.assertIn(f"on the {kind} bus", result.stdout)
+                self.assertEqual(daemon.stop(), 0, daemon.read_log())
+            finally:
+                bus.close()
+
+
 if __name__ == "__main__":
     unittest.main()
