@@ -76,9 +76,14 @@ add_library(rttloc_core STATIC
   core/transition.cpp
 )
 add_library(rttloc::core ALIAS rttloc_core)
-# The grid update's per-cell loop must vectorise: it is most of the time of an epoch.
-set_source_files_properties(core/grid_posterior.cpp PROPERTIES COMPILE_OPTIONS
-  "-fno-math-errno;-ftree-loop-vectorize;-fvect-cost-model=dynamic")
+# The grid update's per-cell loop must vectorise: it is most of the time of an epoch. (clang
+# vectorises at -O2 already and knows neither GCC flag.)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(core/grid_posterior.cpp PROPERTIES COMPILE_OPTIONS
+    "-fno-math-errno;-ftree-loop-vectorize;-fvect-cost-model=dynamic")
+else()
+  set_source_files_properties(core/grid_posterior.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+endif()
 target_include_directories(rttloc_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rttloc_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                                   PRIVATE rttloc_flags)
@@ -142,7 +147,7 @@ target_compile_definitions(rttlocd PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(rttlocd PRIVATE rttloc_daemon CLI11::CLI11 rttloc_flags)
 install(TARGETS rttlocd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 add_executable(rttlocctl daemon/rttlocctl.cpp)
-target_link_libraries(rttlocctl PRIVATE rttloc::core rttloc::systemd CLI11::CLI11 rttloc_flags)
+target_link_libraries(rttlocctl PRIVATE rttloc::core rttloc::nl80211 rttloc::systemd CLI11::CLI11 rttloc_flags)
 install(TARGETS rttlocctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # etc/ and the API: where Debian expects them with CMAKE_INSTALL_PREFIX=/usr (the configuration in
