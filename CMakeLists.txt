@@ -147,7 +147,7 @@ target_compile_definitions(rttlocd PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(rttlocd PRIVATE rttloc_daemon CLI11::CLI11 rttloc_flags)
 install(TARGETS rttlocd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 add_executable(rttlocctl daemon/rttlocctl.cpp)
-target_link_libraries(rttlocctl PRIVATE rttloc::core rttloc::systemd CLI11::CLI11 rttloc_flags)
+target_link_libraries(rttlocctl PRIVATE rttloc::core rttloc::nl80211 rttloc::systemd CLI11::CLI11 rttloc_flags)
 install(TARGETS rttlocctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # etc/ and the API: where Debian expects them with CMAKE_INSTALL_PREFIX=/usr (the configuration in

@@ -20,6 +20,7 @@
 #include "core/file_io.h"
 #include "core/site.h"
 #include "core/svg_map.h"
+#include "nl80211/range_tool.h"
 #include "systemd/bus.h"
 #include "systemd/event_loop.h"
 
@@ -540,6 +541,15 @@ int main(int argc, char** argv) {
   map->add_option("--svg", svg, "the SVG file to write")->required();
   map->add_option("--max-cells", max_cells, "at most this many cells")
       ->check(CLI::Range(1u, 10'000'000u));
+  CLI::App* range = app.add_subcommand(
+      "range",
+      "range once to the given BSSIDs through nl80211 (needs CAP_NET_ADMIN; not via rttlocd)");
+  std::vector<std::string> range_bssids;
+  std::string range_interface;
+  int range_burst = 2;
+  range->add_option("bssid", range_bssids, "BSSIDs to range to")->required();
+  range->add_option("--interface", range_interface, "Wi-Fi interface (default: the first able)");
+  range->add_option("--burst", range_burst, "FTM frames per burst")->check(CLI::Range(1, 31));
   CLI11_PARSE(app, argc, argv);
   try {
     if (*status) return Status();
@@ -547,6 +557,9 @@ int main(int argc, char** argv) {
     if (*watch) return Watch(watch_json);
     if (*aps) return Aps();
     if (*map) return Map(svg, max_cells);
+    if (*range)
+      return rttloc::nl80211::RangeCommand(range_interface, range_bssids, range_burst, stdout,
+                                           stderr);
   } catch (const Failure& failure) {
     std::fprintf(stderr, "rttlocctl: %s\n", failure.what().c_str());
     return 1;

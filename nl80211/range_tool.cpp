@@ -155,4 +155,43 @@ std::string FormatDevice(const Nl80211Radio& radio) {
   return out;
 }
 
+int RangeCommand(const std::string& interface, const std::vector<std::string>& bssids,
+                 int burst_size, FILE* out, FILE* err) {
+  core::RangeRequest request;
+  request.burst_size = burst_size;
+  for (const std::string& text : bssids) {
+    auto mac = core::ParseMac(text);
+    if (!mac) {
+      std::fprintf(err, "rttlocctl: %s\n", mac.error().message.c_str());
+      return 2;
+    }
+    request.targets.push_back({*mac, 0, 20, core::RangingMode::kTwoSided});
+  }
+  Nl80211Options options;
+  options.interface = interface;
+  Nl80211Radio radio(MakeNetlinkChannelFactory(), options, BoottimeSeconds());
+  if (!WaitForDevice(radio, 5.0)) {
+    std::fprintf(err, "rttlocctl: %s\n", radio.Health().reason.c_str());
+    return 1;
+  }
+  const core::RadioHealth health = radio.Health();
+  if (health.availability != core::RadioAvailability::kAvailable) {
+    std::fprintf(err, "rttlocctl: %s\n", health.reason.c_str());
+    return 1;
+  }
+  // The scan gives each AP's channel (width and centre frequency for ranging above 20 MHz).
+  if (auto scan = ScanOnce(radio, 20.0); !scan) {
+    std::fprintf(err, "rttlocctl: scan: %s (ranging at 20 MHz on the frequencies given)\n",
+                 scan.error().message.c_str());
+  }
+  auto range = RangeOnce(radio, request, 30.0);
+  if (!range) {
+    std::fprintf(err, "rttlocctl: %s\n", range.error().message.c_str());
+    return 1;
+  }
+  std::fprintf(out, "Peer measurements on %s:\n%s", radio.Interface()->name.c_str(),
+               FormatRangeEvent(*range).c_str());
+  return 0;
+}
+
 }  // namespace rttloc::nl80211

@@ -4,6 +4,7 @@
 #ifndef RTTLOC_NL80211_RANGE_TOOL_H_
 #define RTTLOC_NL80211_RANGE_TOOL_H_
 
+#include <cstdio>
 #include <optional>
 #include <string>
 
@@ -33,6 +34,13 @@ core::Result<core::RangeEvent> RawRangeOnce(Nl80211Radio& radio, const PmsrStart
 // measurements per peer.
 std::string FormatRangeEvent(const core::RangeEvent& event);
 std::string FormatDevice(const Nl80211Radio& radio);
+
+// `rttlocctl range [--interface IF] BSSID...`: opens the interface itself (CAP_NET_ADMIN, like
+// `iw ... measurement ftm_request`), scans so the channels are known, ranges once and prints the
+// results to `out`; errors go to `err`. Returns the exit code: 0 with results (whatever their
+// status), 1 when no request could be made, 2 for a bad BSSID.
+int RangeCommand(const std::string& interface, const std::vector<std::string>& bssids,
+                 int burst_size, FILE* out, FILE* err);
 
 }  // namespace rttloc::nl80211
 
