@@ -23,6 +23,14 @@ std::optional<double> ApRecord::LastSeen() const {
   return last_scan_s ? last_scan_s : last_success_s;
 }
 
+Result<ApState> ParseApState(std::string_view name) {
+  for (ApState state :
+       {ApState::kCandidate, ApState::kResponding, ApState::kNotResponding, ApState::kUnusable}) {
+    if (ApStateName(state) == name) return state;
+  }
+  return MakeError(ErrorCode::kParse, "unknown AP state '" + std::string(name) + "'");
+}
+
 ApState ApRecord::State(double now_s, double keep_alive_s) const {
   if (!sub_band) return ApState::kUnusable;
   if (last_result_s && now_s - *last_result_s <= keep_alive_s) {

@@ -18,6 +18,7 @@ namespace rttloc::core {
 // As published on D-Bus (DESIGN.md sec. 6).
 enum class ApState { kCandidate, kResponding, kNotResponding, kUnusable };
 std::string_view ApStateName(ApState state);  // "candidate", "responding", ...
+Result<ApState> ParseApState(std::string_view name);
 
 struct ApRecord {
   MacAddress bssid;

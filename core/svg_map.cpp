@@ -359,10 +359,11 @@ std::string RenderSvg(const MapPicture& picture) {
       level_text += " (" + floor->name + ")";
     }
   }
+  // The level follows the title on its line, so a long title cannot run over it.
   out << "<text id=\"title\" x=\"" << Px(kMarginPx) << "\" y=\"28\" font-family=\"sans-serif\""
-      << " font-size=\"18\" font-weight=\"bold\">" << XmlEscape(picture.title) << "</text>\n";
-  out << "<text x=\"" << Px(width_px - kMarginPx) << "\" y=\"28\" font-family=\"sans-serif\""
-      << " font-size=\"13\" text-anchor=\"end\">" << XmlEscape(level_text) << "</text>\n";
+      << " font-size=\"18\" font-weight=\"bold\">" << XmlEscape(picture.title)
+      << "<tspan font-size=\"13\" font-weight=\"normal\" dx=\"12\">" << XmlEscape(level_text)
+      << "</tspan></text>\n";
 
   out << "<rect id=\"floor\" x=\"" << Px(frame.X(frame.min_m.x())) << "\" y=\""
       << Px(frame.Y(frame.max_m.y())) << "\" width=\"" << Px(frame.MapWidthPx()) << "\" height=\""
@@ -411,6 +412,45 @@ std::string RenderSvg(const MapPicture& picture) {
   DrawLegend(out, frame, legend_top_px);
   out << "</svg>\n";
   return out.str();
+}
+
+namespace {
+
+int StateRank(ApState state) {  // lower is better
+  switch (state) {
+    case ApState::kResponding:
+      return 0;
+    case ApState::kNotResponding:
+      return 1;
+    case ApState::kCandidate:
+      return 2;
+    case ApState::kUnusable:
+      return 3;
+  }
+  return 3;
+}
+
+}  // namespace
+
+void MergeApState(std::map<std::string, ApState>& best_state, const std::string& ap_id,
+                  ApState state) {
+  auto [it, inserted] = best_state.emplace(ap_id, state);
+  if (!inserted && StateRank(state) < StateRank(it->second)) it->second = state;
+}
+
+std::vector<ApMarker> ApMarkersFromStates(const Site& site, int level,
+                                          const std::map<std::string, ApState>& best_state) {
+  std::vector<ApMarker> markers;
+  for (const SiteAp& ap : site.aps) {
+    if (ap.level != level) continue;
+    ApMarkerState marker = ApMarkerState::kKnownNotSelected;
+    if (auto it = best_state.find(ap.id); it != best_state.end()) {
+      if (it->second == ApState::kResponding) marker = ApMarkerState::kResponding;
+      if (it->second == ApState::kNotResponding) marker = ApMarkerState::kRangedSilent;
+    }
+    markers.push_back({ap.position.head<2>(), ap.id, marker});
+  }
+  return markers;
 }
 
 }  // namespace rttloc::core

@@ -6,11 +6,13 @@
 #define RTTLOC_CORE_SVG_MAP_H_
 
 #include <Eigen/Core>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "core/ap_table.h"
 #include "core/site.h"
 
 namespace rttloc::core {
@@ -49,6 +51,15 @@ std::string_view ApMarkerColour(ApMarkerState state);
 
 // Text with & < > " ' escaped and XML-invalid control characters dropped.
 std::string XmlEscape(std::string_view text);
+
+// Markers for the site's APs on `level`, coloured as in Fig. 7 from the best state of their
+// BSSIDs (responding > not-responding > candidate), keyed by AP id; APs with no entry, or only
+// unusable BSSIDs, are drawn as known but not selected.
+std::vector<ApMarker> ApMarkersFromStates(const Site& site, int level,
+                                          const std::map<std::string, ApState>& best_state);
+// Folds one BSSID's state into the best state of its AP.
+void MergeApState(std::map<std::string, ApState>& best_state, const std::string& ap_id,
+                  ApState state);
 
 // A standalone SVG document (UTF-8). The drawing spans the site's bounds (or, without a site, what
 // is drawn). The heat map is drawn where a cell exceeds 1% of the maximum; grids of more than

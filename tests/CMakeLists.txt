@@ -45,6 +45,12 @@ rttloc_test(calibration_test core/calibration_test.cpp LIBS rttloc::core)
 rttloc_test(replay_regression_test core/replay_regression_test.cpp LIBS rttloc::core)
 rttloc_test(config_test daemon/config_test.cpp LIBS rttloc_config)
 
+# The offline tool end to end (simulate, evaluate, render, calibrate, import, bad input).
+add_test(NAME rttloc_tool_test
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/rttloc_tool_test.py $<TARGET_FILE:rttloc>
+          ${PROJECT_SOURCE_DIR}/data)
+set_tests_properties(rttloc_tool_test PROPERTIES TIMEOUT 600)
+
 rttloc_test(recording_radio_test core/recording_radio_test.cpp LIBS rttloc::core)
 rttloc_test(nl80211_attr_test nl80211/attr_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_codec_test nl80211/codec_test.cpp LIBS rttloc::nl80211)

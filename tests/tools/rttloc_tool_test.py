@@ -1,0 +1,102 @@
+#!/usr/bin/env python3
+"""End-to-end test of the offline tool `rttloc`: simulate -> evaluate (grid and baselines) -> render
+-> calibrate, import of a real venue, and clear one-line errors for bad input.
+
+Usage: rttloc_tool_test.py RTTLOC DATA_DIR"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import xml.dom.minidom
+
+RTTLOC, DATA = sys.argv[1], sys.argv[2]
+failures = []
+
+
+def run(*args, ok=True):
+    result = subprocess.run([RTTLOC, *args], capture_output=True, text=True, timeout=600)
+    if ok and result.returncode != 0:
+        raise SystemExit(f"rttloc {' '.join(args)} failed ({result.returncode}):\n{result.stderr}")
+    return result
+
+
+def check(condition, what):
+    print(("ok   " if condition else "FAIL ") + what)
+    if not condition:
+        failures.append(what)
+
+
+def expect_error(args, fragments, what):
+    result = run(*args, ok=False)
+    message = result.stderr.strip()
+    check(result.returncode != 0 and message.count("\n") == 0 and
+          all(f in message for f in fragments), f"{what}: {message!r}")
+
+
+with tempfile.TemporaryDirectory() as work:
+    out = os.path.join(work, "sim")
+    run("simulate", "--scenario", "boxstore", "--out", out, "--seconds", "30", "--seed", "3")
+    site = os.path.join(out, "boxstore.site.json")
+    replay = os.path.join(out, "boxstore-1.replay.jsonl")
+    check(os.path.exists(site) and os.path.exists(replay), "simulate writes the site and a replay")
+
+    report = json.loads(run("evaluate", "--site", site, "--replay", replay, "--json").stdout)
+    check(set(report["error_m"]) >= {"median", "p90", "p95", "rms", "max"} and
+          set(report["update_ms"]) >= {"median", "p99"}, "evaluate --json has the DESIGN keys")
+    check(100 <= report["fixes"] <= 121, f"one fix per 0.25 s epoch ({report['fixes']})")
+    check(0 < report["error_m"]["median"] < 10, f"grid median {report['error_m']['median']:.2f} m")
+    wls = json.loads(run("evaluate", "--site", site, "--replay", replay, "--json",
+                         "--method", "wls").stdout)
+    check(wls["fixes"] > 0 and wls["method"] == "wls", "evaluate --method wls runs")
+    table = run("evaluate", "--site", site, "--replay", replay, replay).stdout
+    check(table.count("boxstore-1.replay.jsonl") == 2 and "all" in table,
+          "evaluate prints a table row per replay and a total")
+
+    svg = os.path.join(work, "map.svg")
+    run("render", "--site", site, "--replay", replay, "--at", "20", "--svg", svg)
+    document = xml.dom.minidom.parse(svg)
+    check(document.documentElement.tagName == "svg" and "AP responding" in open(svg).read(),
+          "render writes a well-formed SVG with the legend")
+
+    calibrated = os.path.join(work, "calibrated.site.json")
+    offsets = json.loads(run("calibrate", "--replay", replay, "--json", "--out", calibrated).stdout)
+    truth = {(o["oui"], o["band"], o["mode"]): o["offset_m"]
+             for o in json.load(open(site))["offsets"]}
+    fitted = {(o["oui"], o["band"], o["mode"]): o["offset_m"] for o in offsets["offsets"]}
+    common = [k for k in fitted if k in truth]
+    check(len(common) >= 3, f"calibrate fits the offsets it has ranges for ({len(common)})")
+    interior = [k for k in common if k[0] == "a0:b1:c2"]  # most APs: thousands of ranges in 30 s
+    worst = max(abs(fitted[k] - truth[k]) for k in interior)
+    check(len(interior) >= 3 and worst < 1.5,
+          f"30 s of one-sided ranges fit the interior OUI's offsets within 1.5 m ({worst:.2f} m)")
+    check(json.load(open(calibrated))["offsets"], "calibrate --out writes the offsets block")
+
+    venue = os.path.join(work, "lab")
+    summary = run("import", "rtt-walks", os.path.join(DATA, "rtt-walks", "Laboratory"),
+                  "--out", venue).stdout
+    check("10 walks" in summary and "10380 epochs" in summary, "import reports the venue")
+
+    expect_error(["evaluate", "--site", os.path.join(work, "nope.site.json"), "--replay", replay],
+                 ["nope.site.json"], "a missing site is named")
+    broken = os.path.join(work, "broken.replay.jsonl")
+    lines = open(replay).read().splitlines()
+    lines[3] = lines[3].replace('"type"', '"tipe"', 1)
+    open(broken, "w").write("\n".join(lines) + "\n")
+    expect_error(["evaluate", "--site", site, "--replay", broken], ["broken.replay.jsonl:4"],
+                 "a bad replay line is named by file and line")
+    bad_conf = os.path.join(work, "bad.conf")
+    open(bad_conf, "w").write("[Grid]\nCellMeters=zero\n")
+    expect_error(["evaluate", "--site", site, "--replay", replay, "--config", bad_conf],
+                 ["bad.conf:2", "CellMeters"], "a bad config value is named by file, line, key")
+    expect_error(["render", "--site", site, "--replay", replay, "--at", "999", "--svg", svg],
+                 ["--at"], "render refuses a time outside the replay")
+    bad_site = os.path.join(work, "bad.site.json")
+    data = json.load(open(site))
+    data["aps"][0]["position"] = [1, 2]
+    json.dump(data, open(bad_site, "w"))
+    expect_error(["evaluate", "--site", bad_site, "--replay", replay],
+                 ["bad.site.json", "aps[0].position"], "a bad site value is named by key")
+
+print(f"{len(failures)} failed" if failures else "all passed")
+sys.exit(1 if failures else 0)
