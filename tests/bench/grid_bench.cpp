@@ -5,7 +5,15 @@
 #include <cmath>
 #include <random>
 
+#include <set>
+#include <sstream>
+
 #include "core/grid_map.h"
+#include "core/pipeline.h"
+#include "core/replay.h"
+#include "core/sim/dense_replay.h"
+#include "core/sim/scenario.h"
+#include "core/sim/sim_world.h"
 #include "core/grid_posterior.h"
 #include "core/observation_model.h"
 #include "core/rate_vector.h"
@@ -80,6 +88,45 @@ BENCHMARK(BM_Transition)
     ->Arg(1'000'000)
     ->Arg(4'000'000)
     ->Unit(benchmark::kMillisecond);
+
+// One full epoch on the simulated box store (0.5 m cells, one-sided, 10 targets): predict, grid
+// update, estimate, exactly as Pipeline::OnRange does for the daemon.
+void BM_BoxStoreEpoch(benchmark::State& state) {
+  const Scenario scenario = MakeBoxStore();
+  const SimWorld world(scenario, 1);
+  std::ostringstream text;
+  DenseReplayOptions options;
+  options.seconds = 60.0;
+  if (!WriteDenseReplay(world, options, text)) state.SkipWithError("could not simulate");
+  auto replay = ParseReplay(text.str(), "boxstore");
+  auto pipeline = Pipeline::Create(scenario.site, PipelineOptions{});
+  if (!replay || !pipeline) {
+    state.SkipWithError("no replay or pipeline");
+    return;
+  }
+  // What a 10-target request gets back: the first success of 10 different APs per event.
+  std::vector<RangeEvent> epochs;
+  for (const RangeEvent& event : replay->ranges) {
+    RangeEvent epoch{event.t_s, {}};
+    std::set<std::string> aps;
+    for (const RangeResult& result : event.results) {
+      const std::string ap = result.bssid.ToString().substr(0, 14);
+      if (epoch.results.size() < 10 && aps.insert(ap).second) epoch.results.push_back(result);
+    }
+    epochs.push_back(std::move(epoch));
+  }
+  size_t next = 0;
+  double t_offset = 0.0;
+  for (auto _ : state) {
+    RangeEvent epoch = epochs[next];
+    epoch.t_s += t_offset;
+    benchmark::DoNotOptimize((*pipeline)->OnRange(epoch));
+    if (++next == epochs.size()) next = 0, t_offset += epochs.back().t_s + 0.25;
+  }
+  state.counters["cells"] = static_cast<double>((*pipeline)->grid().cell_count());
+  state.counters["aps_per_epoch"] = 10;
+}
+BENCHMARK(BM_BoxStoreEpoch)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace rttloc::core
