@@ -3,7 +3,7 @@
 # userspace medium: capabilities, scans through the medium, the kernel's extack text, ranging to a
 # position against the scenario's truth, a medium killed mid-measurement, and a radio that goes
 # away and comes back.
-echo "CHECKS 6"
+echo "CHECKS 7"
 pass() { echo "RESULT PASS $1"; }
 fail() { echo "RESULT FAIL $1: $2"; }
 check() {  # <name> <file> <pattern>
@@ -52,6 +52,19 @@ if [ "$n" -eq 4 ]; then pass "6.12 scan through the medium finds the 4 APs"; els
 rttloc-kprobe raw 02:00:00:00:00:00 2412 40 >/tmp/raw.txt 2>&1
 check "6.12 a request the kernel rejects carries its extack text" /tmp/raw.txt \
   'reason: PEER_MEASUREMENT_START: Invalid argument \(-22\): invalid channel definition'
+
+if [ -x /bin/rttlocctl ]; then
+  rttlocctl range 02:00:00:00:00:00 02:00:00:00:02:00 >/tmp/ctl-range.txt 2>&1
+  sed 's/^/INFO rttlocctl range: /' /tmp/ctl-range.txt
+  if grep -qE '^Peer 02:00:00:00:00:00: status=success @[0-9.]+ s \[boottime\]$' /tmp/ctl-range.txt &&
+     grep -qE 'mode two_sided, attempts 2, successes 2, distance [0-9]+\.[0-9]{3} m \(sd [0-9.]+ m\), rssi -[0-9]+\.[0-9] dBm$' /tmp/ctl-range.txt; then
+    pass "6.12 rttlocctl range prints each peer with metres and signed RSSI"
+  else
+    fail "6.12 rttlocctl range prints each peer with metres and signed RSSI" "see the output above"
+  fi
+else
+  fail "6.12 rttlocctl range prints each peer with metres and signed RSSI" "rttlocctl was not built"
+fi
 
 rttloc-kprobe locate /etc/site.json 25 /tmp/medium1.log >/tmp/locate.txt 2>&1
 grep -E '^(compared|counters)' /tmp/locate.txt | sed 's/^/INFO /'

@@ -112,7 +112,7 @@ int Locate(nl80211::Nl80211Radio& radio, const std::string& site_path, double se
   if (!truth_path.empty()) {
     auto truth = ReadTruth(truth_path);
     int compared = 0;
-    double last_err = -1;
+    double last_err = -1, max_err = -1;
     for (const core::Fix& fix : fixes) {
       // The truth entry closest in time to the fix (the medium logs one per measurement).
       const std::pair<double, Eigen::Vector3d>* best = nullptr;
@@ -124,9 +124,10 @@ int Locate(nl80211::Nl80211Radio& radio, const std::string& site_path, double se
       const double err = (fix.position_m - best->second.head<2>()).norm();
       std::printf("error %.3f %.2f\n", fix.t_s, err);
       last_err = err;
+      max_err = std::max(max_err, err);
       ++compared;
     }
-    std::printf("compared %d last_error_m %.2f\n", compared, last_err);
+    std::printf("compared %d last_error_m %.2f max_error_m %.2f\n", compared, last_err, max_err);
   }
   return 0;
 }
