@@ -230,7 +230,8 @@ uint64_t NowRealtimeUsec() { return sd::ClockUsec(CLOCK_REALTIME); }
 
 nlohmann::json ToJson(const Dict& dict) {
   nlohmann::json out = nlohmann::json::object();
-  for (const auto& [key, value] : dict) {
+  for (const auto& entry : dict) {
+    const std::string& key = entry.first;  // not a structured binding: lambdas capture it
     std::visit(
         [&](const auto& v) {
           using T = std::decay_t<decltype(v)>;
@@ -240,7 +241,7 @@ nlohmann::json ToJson(const Dict& dict) {
             out[key] = v;
           }
         },
-        value);
+        entry.second);
   }
   return out;
 }
