@@ -4,9 +4,10 @@
 
 namespace rttloc::core {
 
-RecordingRadio::RecordingRadio(Radio& inner, std::ostream& out, const ReplayHeader& header)
+RecordingRadio::RecordingRadio(Radio& inner, std::ostream& out,
+                               const std::optional<ReplayHeader>& header)
     : inner_(inner), device_(dynamic_cast<DeviceRadio*>(&inner)), out_(out), writer_(out) {
-  writer_.WriteHeader(header);
+  if (header) writer_.WriteHeader(*header);
   out_.flush();
 }
 

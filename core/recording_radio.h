@@ -16,8 +16,9 @@ namespace rttloc::core {
 
 class RecordingRadio final : public DeviceRadio {
  public:
-  // Writes the header at once; `out` must outlive the recorder (it is flushed after each event).
-  RecordingRadio(Radio& inner, std::ostream& out, const ReplayHeader& header);
+  // Writes the header at once, unless nullopt (appending to a recording already begun, as after a
+  // reload); `out` must outlive the recorder (it is flushed after each event).
+  RecordingRadio(Radio& inner, std::ostream& out, const std::optional<ReplayHeader>& header);
 
   RadioCapabilities Capabilities() const override { return inner_.Capabilities(); }
   Result<void> StartRanging(const RangeRequest& request, double now_s) override {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <set>
 
+#include "core/recording_radio.h"
 #include "core/site.h"
 #include "daemon/snapshot.h"
 #include "systemd/bus.h"
@@ -41,6 +42,7 @@ struct Daemon::Engine {
   size_t radio_errors = 0;
   bool finished = false;
   int immediate_wakeups = 0;  // consecutive wakeups already due: a scheduling bug must not spin
+  std::unique_ptr<core::RecordingRadio> recorder;  // --record: between the backend and the locator
 };
 
 namespace {
@@ -122,7 +124,19 @@ Result<std::unique_ptr<Daemon::Engine>> Daemon::StartEngine(const Config& config
                           core::Pipeline::Create(site, config.pipeline));
   // Nothing can fail from here: only now is a reused backend taken from the running engine.
   auto engine = std::make_unique<Engine>();
-  engine->locator = std::make_unique<core::Locator>(*pipeline, backend.radio(), config.locator);
+  core::Radio* radio = &backend.radio();
+  if (record_out_ && !backend.is_replay()) {
+    std::optional<core::ReplayHeader> header;
+    if (!record_header_written_) {
+      header =
+          core::ReplayHeader{config.daemon.site, "rttlocd --record, backend " + backend.name()};
+      record_header_written_ = true;
+    }
+    engine->recorder =
+        std::make_unique<core::RecordingRadio>(backend.radio(), *record_out_, header);
+    radio = engine->recorder.get();
+  }
+  engine->locator = std::make_unique<core::Locator>(*pipeline, *radio, config.locator);
   engine->started_s = backend.ToBackend(NowS());
   engine->pipeline = std::move(pipeline);
   engine->backend = opened ? std::move(opened) : std::move(*reuse);
@@ -147,6 +161,16 @@ Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) 
   std::unique_ptr<Daemon> d(new Daemon());
   d->command_line_ = command_line;
   RTTLOC_ASSIGN_OR_RETURN(d->config_, LoadSettings(command_line));
+  if (command_line.record) {
+    d->record_out_ = std::make_unique<std::ofstream>(*command_line.record, std::ios::trunc);
+    if (!*d->record_out_) {
+      return MakeError(ErrorCode::kIo,
+                       *command_line.record + ": cannot write the recording (--record)");
+    }
+    if (d->config_.daemon.backend == "replay") {
+      Log(LogLevel::kWarning, "--record: the replay backend is not recorded (it is a recording)");
+    }
+  }
   RTTLOC_ASSIGN_OR_RETURN(d->loop_, sd::EventLoop::Create());
 
   Result<std::unique_ptr<Engine>> engine = d->StartEngine(d->config_, nullptr);

@@ -7,6 +7,7 @@
 #ifndef RTTLOC_DAEMON_DAEMON_H_
 #define RTTLOC_DAEMON_DAEMON_H_
 
+#include <fstream>
 #include <map>
 #include <memory>
 #include <optional>
@@ -28,6 +29,7 @@ struct CommandLine {
   bool config_required = false;  // --config given: the file must exist
   std::optional<std::string> backend, replay, site, bus;
   std::optional<double> speed;
+  std::optional<std::string> record;  // --record FILE: what the backend reports, as a replay
 };
 
 // The configuration file's path when the command line names none.
@@ -68,6 +70,8 @@ class Daemon {
 
   CommandLine command_line_;
   Config config_;
+  std::unique_ptr<std::ofstream> record_out_;  // --record
+  bool record_header_written_ = false;
   std::unique_ptr<sd::EventLoop> loop_;
   std::unique_ptr<Engine> engine_;
   std::string site_name_;    // also without an engine (unsupported backend)

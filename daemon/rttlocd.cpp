@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
   CLI::Option* backend_option = app.add_option("--backend", backend, "where ranges come from")
                                     ->check(CLI::IsMember({"nl80211", "replay", "sim"}));
   CLI::Option* replay_option = app.add_option("--replay", replay, "recording for --backend replay");
+  std::string record;
+  CLI::Option* record_option = app.add_option(
+      "--record", record, "write what the backend reports (scans, ranges) as a replay");
   CLI::Option* site_option = app.add_option("--site", site, "site file (*.site.json)");
   CLI::Option* bus_option =
       app.add_option("--bus", bus, "system, session or a D-Bus address")->check(CheckBus);
@@ -55,6 +58,7 @@ int main(int argc, char** argv) {
   command_line.config_required = !command_line.config_path.empty();
   if (*backend_option) command_line.backend = backend;
   if (*replay_option) command_line.replay = replay;
+  if (*record_option) command_line.record = record;
   if (*site_option) command_line.site = site;
   if (*bus_option) command_line.bus = bus;
   if (*speed_option) command_line.speed = speed;
