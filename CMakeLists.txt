@@ -41,6 +41,7 @@ add_library(rttloc_core STATIC
   core/estimate.cpp
   core/evaluation.cpp
   core/file_io.cpp
+  core/geometry.cpp
   core/grid_map.cpp
   core/grid_posterior.cpp
   core/import/csv.cpp

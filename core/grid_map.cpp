@@ -5,19 +5,6 @@
 #include <string>
 
 namespace rttloc::core {
-namespace {
-
-double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-}
-
-bool OnSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
-  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) &&
-         std::min(a.y(), b.y()) <= p.y() && p.y() <= std::max(a.y(), b.y());
-}
-
-}  // namespace
-
 Result<void> GridOptions::Validate() const {
   if (!(cell_m >= 0.05 && cell_m <= 10.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "cell size must be 0.05..10 m");
@@ -27,31 +14,6 @@ Result<void> GridOptions::Validate() const {
   }
   if (max_cells == 0) return MakeError(ErrorCode::kInvalidArgument, "max cells must be positive");
   return Ok();
-}
-
-bool PointInPolygon(const Eigen::Vector2d& point, const std::vector<Eigen::Vector2d>& polygon) {
-  bool inside = false;
-  const size_t n = polygon.size();
-  for (size_t i = 0, j = n - 1; i < n; j = i++) {
-    const Eigen::Vector2d& a = polygon[i];
-    const Eigen::Vector2d& b = polygon[j];
-    if ((a.y() > point.y()) != (b.y() > point.y())) {
-      const double x_cross = a.x() + (point.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-      if (point.x() < x_cross) inside = !inside;
-    }
-  }
-  return inside;
-}
-
-bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
-                       const Eigen::Vector2d& d) {
-  const double d1 = Cross(c, d, a), d2 = Cross(c, d, b);
-  const double d3 = Cross(a, b, c), d4 = Cross(a, b, d);
-  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) {
-    return true;
-  }
-  return (d1 == 0 && OnSegment(c, d, a)) || (d2 == 0 && OnSegment(c, d, b)) ||
-         (d3 == 0 && OnSegment(a, b, c)) || (d4 == 0 && OnSegment(a, b, d));
 }
 
 Result<GridMap> GridMap::Build(const Site& site, const GridOptions& options) {

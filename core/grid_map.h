@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/geometry.h"
 #include "core/result.h"
 #include "core/site.h"
 
@@ -72,12 +73,6 @@ class GridMap {
   std::vector<uint8_t> north_closed_;
   size_t free_count_ = 0;
 };
-
-// Even-odd rule; points on an edge may fall either way.
-bool PointInPolygon(const Eigen::Vector2d& point, const std::vector<Eigen::Vector2d>& polygon);
-// Whether segments [a, b] and [c, d] share a point (touching counts).
-bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
-                       const Eigen::Vector2d& d);
 
 }  // namespace rttloc::core
 

@@ -25,6 +25,7 @@ rttloc_test(evaluation_test core/evaluation_test.cpp LIBS rttloc::core)
 rttloc_test(svg_map_test core/svg_map_test.cpp LIBS rttloc::core)
 
 rttloc_test(grid_map_test core/grid_map_test.cpp LIBS rttloc::core)
+rttloc_test(geometry_test core/geometry_test.cpp LIBS rttloc::core)
 rttloc_test(rate_vector_test core/rate_vector_test.cpp LIBS rttloc::core)
 rttloc_test(grid_posterior_test core/grid_posterior_test.cpp LIBS rttloc::core)
 rttloc_test(transition_test core/transition_test.cpp LIBS rttloc::core)

@@ -7,10 +7,6 @@
 namespace rttloc::core {
 namespace {
 
-double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return a.x() * b.y() - a.y() * b.x();
-}
-
 bool BoxesOverlap(const Eigen::Vector2d& a_min, const Eigen::Vector2d& a_max,
                   const Eigen::Vector2d& b_min, const Eigen::Vector2d& b_max) {
   return a_min.x() <= b_max.x() && b_min.x() <= a_max.x() && a_min.y() <= b_max.y() &&
@@ -18,41 +14,6 @@ bool BoxesOverlap(const Eigen::Vector2d& a_min, const Eigen::Vector2d& a_max,
 }
 
 }  // namespace
-
-bool PointInPolygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& point) {
-  bool inside = false;
-  const size_t n = polygon.size();
-  for (size_t i = 0, j = n - 1; i < n; j = i++) {
-    const Eigen::Vector2d& a = polygon[i];
-    const Eigen::Vector2d& b = polygon[j];
-    if ((a.y() > point.y()) != (b.y() > point.y())) {
-      const double x_at = a.x() + (point.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-      if (point.x() < x_at) inside = !inside;
-    }
-  }
-  return inside;
-}
-
-bool SegmentsCross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
-                   const Eigen::Vector2d& d) {
-  const Eigen::Vector2d r = b - a;
-  const Eigen::Vector2d s = d - c;
-  const double denominator = Cross2(r, s);
-  if (std::fabs(denominator) < 1e-12) return false;  // parallel: grazing does not count
-  const Eigen::Vector2d ac = c - a;
-  const double t = Cross2(ac, s) / denominator;
-  const double u = Cross2(ac, r) / denominator;
-  return t > 0.0 && t < 1.0 && u >= 0.0 && u < 1.0;
-}
-
-double DistanceToSegment(const Eigen::Vector2d& point, const Eigen::Vector2d& a,
-                         const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double length2 = ab.squaredNorm();
-  double t = length2 > 0.0 ? (point - a).dot(ab) / length2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  return (a + t * ab - point).norm();
-}
 
 ObstacleIndex::ObstacleIndex(const Site& site, int level) {
   for (const Obstacle& obstacle : site.obstacles) {
@@ -90,7 +51,7 @@ bool ObstacleIndex::InsideObstacle(const Eigen::Vector2d& point) const {
         point.y() > polygon.max.y()) {
       continue;
     }
-    if (PointInPolygon(polygon.points, point)) return true;
+    if (PointInPolygon(point, polygon.points)) return true;
   }
   return false;
 }

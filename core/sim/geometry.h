@@ -1,5 +1,5 @@
-// Plane geometry the simulator needs: point in polygon, segment crossings, and a site's obstacles
-// prepared for fast "is this point free" and "how many walls does this path cross" queries.
+// A site's obstacles prepared for the simulator's fast "is this point free" and "how many walls
+// does this path cross" queries (the plane geometry itself is core/geometry.h).
 #ifndef RTTLOC_CORE_SIM_GEOMETRY_H_
 #define RTTLOC_CORE_SIM_GEOMETRY_H_
 
@@ -7,19 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "core/geometry.h"
 #include "core/site.h"
 
 namespace rttloc::core {
-
-// Even-odd rule; points exactly on an edge may fall either way.
-bool PointInPolygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& point);
-// True when segment ab crosses cd at a point interior to ab; on cd the interval is half-open
-// [c, d), so a path through a polygon's vertex crosses exactly one of the two edges that meet
-// there.
-bool SegmentsCross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
-                   const Eigen::Vector2d& d);
-double DistanceToSegment(const Eigen::Vector2d& point, const Eigen::Vector2d& a,
-                         const Eigen::Vector2d& b);
 
 // Edges crossed by a straight path, by what they belong to.
 struct Crossings {

@@ -5,18 +5,6 @@
 
 namespace rttloc::core {
 
-double PaperOneSidedMeanM(const OneSidedRangeParams& params, double x_m) {
-  if (x_m <= params.x0_m) return x_m;
-  const double u = params.alpha_per_m * (x_m - params.x0_m);
-  return x_m * (1.0 + params.amplitude * u * std::exp(-u));
-}
-
-double PaperOneSidedSdM(const OneSidedRangeParams& params, double x_m) {
-  if (x_m <= params.x0_m) return params.sigma0_m;
-  const double dx = x_m - params.x0_m;
-  return (params.sigma0_m + params.sigma_slope * dx) * std::exp(-params.beta_per_m * dx);
-}
-
 double ExcessMarginal::At(double z) const { return shift + std::exp(log_mean + log_sd * z); }
 
 double ExcessMarginal::Mean() const { return shift + std::exp(log_mean + 0.5 * log_sd * log_sd); }
@@ -30,7 +18,7 @@ ExcessMarginal OneSidedExcess(const OneSidedRangeParams& params, double x_m) {
   const double x = std::max(x_m, 1.0);
   double mean_excess = PaperOneSidedMeanM(params, x) / x - 1.0;
   // The floor is for the near side of eq. 2's peak only; far away the excess really is small.
-  if (x < params.x0_m + 1.0 / params.alpha_per_m) {
+  if (x < params.paper.x0_m + 1.0 / params.paper.alpha_per_m) {
     mean_excess = std::max(mean_excess, params.min_mean_excess);
   }
   const double sd_m = PaperOneSidedSdM(params, x);

@@ -15,16 +15,14 @@
 
 #include <vector>
 
+#include "core/observation_model.h"
+
 namespace rttloc::core {
 
 struct OneSidedRangeParams {
-  // Horn 2022 eq. 2-3 with the paper's fitted values: the statistics to reproduce.
-  double x0_m = 5.5;
-  double alpha_per_m = 0.043;
-  double amplitude = 2.23;
-  double sigma0_m = 4.0;
-  double sigma_slope = 0.55;
-  double beta_per_m = 0.015;
+  // Horn 2022 eq. 2-3 with the paper's fitted values: the statistics to reproduce (the filter's
+  // one-sided model uses the same equations, core/observation_model.h).
+  OneSidedModelParams paper;
   // Shape of the simulated excess.
   double min_ratio = 0.96;          // before noise, no ratio is below this
   double min_mean_excess = 0.10;    // near x0 the mean ratio is at least 1.10 (eq. 2 gives 1.0)
@@ -33,10 +31,13 @@ struct OneSidedRangeParams {
   double budget_noise_sd_m = 1.41;  // burst noise at 20 MHz with 2 attempts, taken out of eq. 3
 };
 
-// Eq. 2: mu(x) = x (1 + A alpha (x - x0) e^{-alpha (x - x0)}); x for x <= x0.
-double PaperOneSidedMeanM(const OneSidedRangeParams& params, double x_m);
-// Eq. 3: sigma(x) = (s0 + m (x - x0)) e^{-beta (x - x0)}; s0 for x <= x0.
-double PaperOneSidedSdM(const OneSidedRangeParams& params, double x_m);
+// Eq. 2 and 3 (OneSidedMean, OneSidedSigma) at the parameters' paper values.
+inline double PaperOneSidedMeanM(const OneSidedRangeParams& params, double x_m) {
+  return OneSidedMean(params.paper, x_m);
+}
+inline double PaperOneSidedSdM(const OneSidedRangeParams& params, double x_m) {
+  return OneSidedSigma(params.paper, x_m);
+}
 
 // E = shift + exp(log_mean + log_sd z) for a standard normal z.
 struct ExcessMarginal {

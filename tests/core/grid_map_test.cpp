@@ -85,17 +85,5 @@ TEST(GridMapTest, RejectsGridsThatAreTooLargeOrFullyBlocked) {
   EXPECT_FALSE(GridMap::Build(OpenSite(2.0, 2.0), options).has_value());
 }
 
-TEST(GeometryTest, PointInPolygonAndSegmentIntersection) {
-  const std::vector<Eigen::Vector2d> l_shape = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
-  EXPECT_TRUE(PointInPolygon({0.5, 1.5}, l_shape));
-  EXPECT_TRUE(PointInPolygon({1.5, 0.5}, l_shape));
-  EXPECT_FALSE(PointInPolygon({1.5, 1.5}, l_shape));
-  EXPECT_FALSE(PointInPolygon({-0.1, 0.5}, l_shape));
-  EXPECT_TRUE(SegmentsIntersect({0, 0}, {2, 2}, {0, 2}, {2, 0}));
-  EXPECT_FALSE(SegmentsIntersect({0, 0}, {1, 1}, {2, 0}, {3, 1}));
-  EXPECT_TRUE(SegmentsIntersect({0, 0}, {2, 0}, {1, 0}, {1, 1}));   // touching counts
-  EXPECT_FALSE(SegmentsIntersect({0, 0}, {1, 0}, {2, 0}, {3, 0}));  // collinear, apart
-}
-
 }  // namespace
 }  // namespace rttloc::core

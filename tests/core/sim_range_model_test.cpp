@@ -30,15 +30,6 @@ TEST(SimRangeModelTest, PaperCurvesHaveTheFittedShape) {
   EXPECT_DOUBLE_EQ(PaperOneSidedSdM(params, 5.0), 4.0);
 }
 
-TEST(SimRangeModelTest, PaperCurvesAgreeWithTheFiltersObservationModel) {
-  const OneSidedRangeParams sim;
-  const OneSidedModelParams filter;
-  for (double x = 1.0; x < 200.0; x += 0.5) {
-    EXPECT_NEAR(PaperOneSidedMeanM(sim, x), OneSidedMean(filter, x), 1e-9) << x;
-    EXPECT_NEAR(PaperOneSidedSdM(sim, x), OneSidedSigma(filter, x), 1e-9) << x;
-  }
-}
-
 TEST(SimRangeModelTest, SimulatedMeanAndSdEqualEq2And3AwayFromTheAp) {
   const OneSidedRangeParams params;
   for (double x : {11.0, 15.0, 20.0, 30.0, 50.0, 80.0, 120.0, 180.0}) {

@@ -254,7 +254,7 @@ TEST(SimScenarioTest, HotelHasEightBuildingsHoldingTwentyFiveApsSparseInTheUpper
     const Eigen::Vector2d xy = hotel.site.aps[i].position.head<2>();
     bool in_building = false;
     for (const Obstacle& obstacle : hotel.site.obstacles) {
-      in_building |= PointInPolygon(obstacle.polygon, xy);
+      in_building |= PointInPolygon(xy, obstacle.polygon);
     }
     EXPECT_TRUE(in_building) << hotel.site.aps[i].id;
     ouis.insert(hotel.aps[i].oui);

@@ -16,12 +16,17 @@ namespace {
 
 // Horn 2022 eq. 2-3 with the paper's fitted values, spelled out so that the test does not share
 // the simulator's defaults.
-const OneSidedRangeParams kPaper = {.x0_m = 5.5,
-                                    .alpha_per_m = 0.043,
-                                    .amplitude = 2.23,
-                                    .sigma0_m = 4.0,
-                                    .sigma_slope = 0.55,
-                                    .beta_per_m = 0.015};
+OneSidedRangeParams PaperParams() {
+  OneSidedRangeParams params;
+  params.paper.x0_m = 5.5;
+  params.paper.alpha_per_m = 0.043;
+  params.paper.amplitude = 2.23;
+  params.paper.sigma0_m = 4.0;
+  params.paper.sigma_slope = 0.55;
+  params.paper.beta_per_m = 0.015;
+  return params;
+}
+const OneSidedRangeParams kPaper = PaperParams();
 
 struct Attempt {
   double distance_m;
