@@ -121,7 +121,8 @@ class NetlinkChannelFactory final : public ChannelFactory {
         }
       }
     }
-    if (kind != ChannelKind::kRequests) nl_socket_set_buffer_size(sk.get(), 1 << 20, 0);
+    // Dumps (split wiphy messages are several KiB each), events and PMSR results all need room.
+    nl_socket_set_buffer_size(sk.get(), 1 << 20, 0);
     if (int err = nl_socket_set_nonblocking(sk.get()); err < 0)
       return LibnlError("set non-blocking", err);
     return std::unique_ptr<Channel>(std::make_unique<NetlinkChannel>(std::move(sk), *family_));

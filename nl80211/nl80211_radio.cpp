@@ -17,6 +17,7 @@ using core::MakeError;
 using core::RangeStatus;
 
 constexpr int kScanWork = 0;
+constexpr const char* kLookingReason = "looking for a Wi-Fi device";
 constexpr int kRangeWork = 1;
 
 std::string KernelError(const char* what, int error, const std::string& extack) {
@@ -34,7 +35,7 @@ Nl80211Radio::Nl80211Radio(std::unique_ptr<ChannelFactory> factory, Nl80211Optio
                            double now_s)
     : factory_(std::move(factory)), options_(std::move(options)), backoff_(options_.backoff) {
   epoll_fd_ = epoll_create1(EPOLL_CLOEXEC);
-  unavailable_reason_ = "looking for a Wi-Fi device";
+  unavailable_reason_ = kLookingReason;
   OpenChannels(now_s);
 }
 
@@ -97,8 +98,7 @@ void Nl80211Radio::Discover(double now_s) {
   ifaces.on_done = [this](int error, const std::string& extack, double t) {
     if (error < 0) {
       discovering_ = false;
-      unavailable_reason_ = KernelError("GET_INTERFACE", error, extack);
-      next_reprobe_s_ = t + options_.reprobe_interval_s;
+      DiscoveryFailed(KernelError("GET_INTERFACE", error, extack), t);
       return;
     }
     PendingRequest wiphys;
@@ -111,8 +111,7 @@ void Nl80211Radio::Discover(double now_s) {
     wiphys.on_done = [this](int err, const std::string& ext, double t2) {
       discovering_ = false;
       if (err < 0) {
-        unavailable_reason_ = KernelError("GET_WIPHY", err, ext);
-        next_reprobe_s_ = t2 + options_.reprobe_interval_s;
+        DiscoveryFailed(KernelError("GET_WIPHY", err, ext), t2);
         return;
       }
       ifaces_ = found_ifaces_;
@@ -122,6 +121,15 @@ void Nl80211Radio::Discover(double now_s) {
     Submit(BuildGetWiphy(std::nullopt), kNlmFDump, std::move(wiphys), t);
   };
   Submit(BuildGetInterfaces(), kNlmFDump, std::move(ifaces), now_s);
+}
+
+void Nl80211Radio::DiscoveryFailed(const std::string& error, double now_s) {
+  last_error_ = error;
+  // A device already known stays as it is; a lost one keeps the reason it was lost for.
+  if (!iface_ && (unavailable_reason_.empty() || unavailable_reason_ == kLookingReason)) {
+    unavailable_reason_ = error;
+  }
+  next_reprobe_s_ = now_s + options_.reprobe_interval_s;
 }
 
 void Nl80211Radio::SelectInterface(double now_s) {

@@ -124,6 +124,7 @@ class Nl80211Radio final : public core::DeviceRadio {
   void OpenChannels(double now_s);
   void Discover(double now_s);
   void SelectInterface(double now_s);
+  void DiscoveryFailed(const std::string& error, double now_s);
   void LoseDevice(const std::string& reason, bool down, double now_s);
 
   void StartScanWork(double now_s);

@@ -2,11 +2,7 @@
 # Checks on bookworm's 6.1, whose mac80211_hwsim has no peer measurement: the scan path and its IEs,
 # the split wiphy dump, the documented `unsupported` state, and the kernel's -EOPNOTSUPP.
 echo "CHECKS 4"
-pass() { echo "RESULT PASS $1"; }
-fail() { echo "RESULT FAIL $1: $2"; }
-check() {  # <name> <file> <pattern>
-  if grep -qE "$3" "$2"; then pass "$1"; else fail "$1" "no line matching '$3'"; sed 's/^/INFO   /' "$2"; fi
-}
+. /etc/guest-lib.sh
 
 insmod /lib/modules/mac80211_hwsim.ko radios=2
 sleep 1
@@ -22,15 +18,32 @@ check "6.1 capabilities read from the split wiphy dump (no FTM initiator)" /tmp/
 
 rttloc-kprobe --iface wlan1 locate /etc/site.json 4 >/tmp/locate.txt 2>&1
 # The pipeline, told by Capabilities() that no mode can be ranged, asks for nothing; the radio
-# reports the state with its reason and keeps scanning (RSSI stays available).
+# reports the state with its reason and keeps scanning (RSSI stays available). Through rttlocd:
+# Manager.State and the Device object, read with busctl.
+name="6.1 ranging reports the documented unsupported state"
+ok=1
 if grep -q '^health unsupported: wlan1 (phy1): the driver offers no FTM initiator (no peer-measurement' /tmp/locate.txt &&
    grep -qE '^counters scans [1-9][0-9]* measurements 0 ' /tmp/locate.txt &&
-   ! grep -q '^fix ' /tmp/locate.txt; then
-  pass "6.1 ranging reports the documented unsupported state"
-else
-  fail "6.1 ranging reports the documented unsupported state" "see below"
-  sed 's/^/INFO   /' /tmp/locate.txt | head -40
+   ! grep -q '^fix ' /tmp/locate.txt; then :; else
+  ok=0; sed 's/^/INFO   /' /tmp/locate.txt | head -40
 fi
+if have_daemon; then
+  if start_daemon; then
+    sleep 4
+    dev=/org/rttloc/Locator1/Device/$(cat /sys/class/net/wlan1/ifindex)
+    state=$(prop /org/rttloc/Locator1 Manager State)
+    ftm=$(prop "$dev" Device FtmInitiator)
+    dstate=$(prop "$dev" Device State)
+    echo "INFO busctl: Manager.State $state; $dev FtmInitiator $ftm, State $dstate"
+    [ "$state" = 's "unsupported"' ] && [ "$ftm" = "b false" ] && [ "$dstate" = 's "unsupported"' ] || ok=0
+    kill -0 "$daemon" 2>/dev/null || { ok=0; echo "INFO rttlocd exited"; }
+    stop_daemon
+  else
+    ok=0
+  fi
+  name="$name (rttlocd over D-Bus too)"
+fi
+if [ "$ok" -eq 1 ]; then pass "$name"; else fail "$name" "see above"; sed 's/^/INFO   rttlocd: /' /tmp/rttlocd.log 2>/dev/null | tail -15; fi
 
 rttloc-kprobe --iface wlan1 raw 02:00:00:00:00:00 2412 20 >/tmp/raw.txt 2>&1
 check "6.1 PEER_MEASUREMENT_START is refused with EOPNOTSUPP" /tmp/raw.txt \

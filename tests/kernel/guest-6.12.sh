@@ -3,21 +3,8 @@
 # userspace medium: capabilities, scans through the medium, the kernel's extack text, ranging to a
 # position against the scenario's truth, a medium killed mid-measurement, and a radio that goes
 # away and comes back.
-echo "CHECKS 7"
-pass() { echo "RESULT PASS $1"; }
-fail() { echo "RESULT FAIL $1: $2"; }
-check() {  # <name> <file> <pattern>
-  if grep -qE "$3" "$2"; then pass "$1"; else fail "$1" "no line matching '$3'"; sed 's/^/INFO   /' "$2" | tail -40; fi
-}
-wait_for() {  # <file> <pattern> <seconds>
-  n=0
-  while ! grep -qE "$2" "$1" 2>/dev/null; do
-    n=$((n + 1))
-    [ "$n" -gt $(($3 * 5)) ] && return 1
-    sleep 0.2
-  done
-  return 0
-}
+echo "CHECKS 8"
+. /etc/guest-lib.sh
 
 insmod /lib/modules/mac80211_hwsim.ko radios=4
 sleep 1
@@ -66,16 +53,66 @@ else
   fail "6.12 rttlocctl range prints each peer with metres and signed RSSI" "rttlocctl was not built"
 fi
 
-rttloc-kprobe locate /etc/site.json 25 /tmp/medium1.log >/tmp/locate.txt 2>&1
-grep -E '^(compared|counters)' /tmp/locate.txt | sed 's/^/INFO /'
-tail -3 /tmp/medium1.log | sed 's/^/INFO medium: /'
-if awk '/^compared/ { ok = ($2 >= 10 && $4 >= 0 && $4 < 2.0) } END { exit ok ? 0 : 1 }' /tmp/locate.txt; then
-  pass "6.12 ranging through the kernel gives a position within 2 m of the truth"
+# The position: from rttlocd over D-Bus (GetPosition, read with busctl) when it is built, else from
+# the probe running the same pipeline; both against the medium's truth.
+name="6.12 ranging through the kernel gives a position within 2 m of the truth"
+if have_daemon; then
+  name="$name (rttlocd over D-Bus: Device properties, GetPosition)"
+  if start_daemon --record /tmp/session.replay.jsonl; then
+    dev=/org/rttloc/Locator1/Device/$(cat /sys/class/net/$sta/ifindex)
+    n=0
+    until [ -n "$(prop "$dev" Device FtmInitiator)" ] || [ "$n" -gt 50 ]; do n=$((n + 1)); sleep 0.2; done
+    caps="$(prop "$dev" Device FtmInitiator); $(prop "$dev" Device MaxPeers); $(prop "$dev" Device Bandwidths)"
+    echo "INFO busctl: $dev FtmInitiator; MaxPeers; Bandwidths: $caps"
+    sleep 25
+    echo "INFO busctl: Manager.State $(prop /org/rttloc/Locator1 Manager State)"
+    busctl --address="$bus" call org.rttloc.Locator1 /org/rttloc/Locator1 org.rttloc.Locator1.Manager GetPosition \
+      >/tmp/position.txt 2>&1
+    truth=$(grep '^truth ' /tmp/medium1.log | tail -1)
+    echo "INFO GetPosition: $(cat /tmp/position.txt)"
+    echo "INFO medium: $truth"
+    # GetPosition's a{sv}: ... "X" d <x> "Y" d <y> ...; the truth line: truth <t> <x> <y> <z>.
+    err=$( (tr ' ' '\n' </tmp/position.txt; echo "$truth" | tr ' ' '\n') | awk '
+      prev2 == "\"X\"" { x = $1 } prev2 == "\"Y\"" { y = $1 }
+      prev == "truth" { t = 1 } t == 2 { tx = $1 } t == 3 { ty = $1 } t > 0 { t++ }
+      { prev2 = prev; prev = $1 }
+      END { if (x == "" || y == "" || tx == "" || ty == "") print "none";
+            else printf "%.4f", (x - tx) * (x - tx) + (y - ty) * (y - ty) }')
+    # (busybox awk has no sqrt: compare the squared error with (2 m)^2.)
+    echo "INFO squared position error ${err:-none} m^2"
+    if [ "$caps" = 'b true; u 4; as 4 "20-noht" "20" "40" "80"' ] && [ -n "$err" ] && [ "$err" != none ] &&
+       awk -v e="$err" 'BEGIN { exit !(e < 4.0) }'; then
+      pass "$name"
+    else
+      fail "$name" "squared error ${err:-none} m^2, Device: $caps"; sed 's/^/INFO   rttlocd: /' /tmp/rttlocd.log | tail -20
+    fi
+    stop_daemon
+    # --record: the session as a replay (header, the scans with the four APs, successful ranges).
+    rec=/tmp/session.replay.jsonl
+    ranges=$(grep '"type":"range"' "$rec" 2>/dev/null | grep -c '"status":"success"')
+    echo "INFO --record: $(grep -c '' "$rec" 2>/dev/null) lines, $ranges with successful ranges; first: $(head -1 "$rec" 2>/dev/null)"
+    if head -1 "$rec" | grep -q '"format":"rttloc-replay"' && [ "${ranges:-0}" -ge 10 ] &&
+       grep '"type":"scan"' "$rec" | grep -q '02:00:00:00:03:00'; then
+      pass "6.12 rttlocd --record writes the session as a replay"
+    else
+      fail "6.12 rttlocd --record writes the session as a replay" "see above"; head -3 "$rec" | sed 's/^/INFO   /'
+    fi
+  else
+    fail "$name" "rttlocd did not start"
+    fail "6.12 rttlocd --record writes the session as a replay" "rttlocd did not start"
+  fi
 else
-  fail "6.12 ranging through the kernel gives a position within 2 m of the truth" "see below"
-  grep -vE '^(error|fix) ' /tmp/locate.txt | sed 's/^/INFO   /' | tail -40
-  grep -E '^(error|fix) ' /tmp/locate.txt | tail -10 | sed 's/^/INFO   /'
+  fail "6.12 rttlocd --record writes the session as a replay" "rttlocd was not built"
+  rttloc-kprobe locate /etc/site.json 25 /tmp/medium1.log >/tmp/locate.txt 2>&1
+  grep -E '^(compared|counters)' /tmp/locate.txt | sed 's/^/INFO /'
+  if awk '/^compared/ { ok = ($2 >= 10 && $4 >= 0 && $4 < 2.0) } END { exit ok ? 0 : 1 }' /tmp/locate.txt; then
+    pass "$name"
+  else
+    fail "$name" "see below"
+    grep -vE '^(error|fix) ' /tmp/locate.txt | sed 's/^/INFO   /' | tail -40
+  fi
 fi
+tail -2 /tmp/medium1.log | sed 's/^/INFO medium: /'
 kill "$medium"; wait "$medium" 2>/dev/null
 
 # A medium that stops answering, then is killed with a measurement pending; then the radio is
@@ -83,16 +120,7 @@ kill "$medium"; wait "$medium" 2>/dev/null
 hwsim-medium medium /etc/scenario.txt 0,1,2,3,$idx --hang-after 6 >/tmp/medium2.log 2>&1 &
 medium=$!
 wait_for /tmp/medium2.log '^registered' 10
-rttloc-kprobe locate /etc/site.json 60 /tmp/medium3.log >/tmp/locate2.txt 2>&1 &
-probe=$!
-wait_for /tmp/medium2.log '^hanging' 30 && kill -9 "$medium"
-wait_for /tmp/locate2.txt '^last_error .*measurement timed out' 10
-sleep 3
-if kill -0 "$probe" 2>/dev/null && grep -q '^last_error .*measurement timed out' /tmp/locate2.txt; then
-  pass "6.12 killing the medium mid-measurement is reported and the backend keeps working"
-  recovered_name="6.12 a radio that goes away and comes back is no-device, then used again"
-  hwsim-medium del-radio "$idx"
-  wait_for /tmp/locate2.txt '^health no-device' 10 || echo "INFO no no-device state seen"
+new_radio() {  # creates the PMSR radio again, brings its interface up, starts a medium for it
   idx2=$(hwsim-medium new-radio)
   sleep 1
   sta2=$(for d in /sys/class/net/wlan*; do n=${d##*/}; [ -e "$d/phy80211/name" ] && \
@@ -101,20 +129,72 @@ if kill -0 "$probe" 2>/dev/null && grep -q '^last_error .*measurement timed out'
   ip link set "$sta2" up
   hwsim-medium medium /etc/scenario.txt 0,1,2,3,$idx2 >/tmp/medium3.log 2>&1 &
   medium=$!
+}
+kill_name="6.12 killing the medium mid-measurement is reported and the backend keeps working"
+back_name="6.12 a radio that goes away and comes back is no-device, then used again"
+if have_daemon; then
+  kill_name="$kill_name (rttlocd: the watchdog's reason recorded, State over D-Bus)"
+  back_name="$back_name (rttlocd: State over D-Bus)"
+  state_is() {  # <pattern> <seconds>
+    n=0
+    until prop /org/rttloc/Locator1 Manager State | grep -qE "$1"; do
+      n=$((n + 1)); [ "$n" -gt $(($2 * 5)) ] && return 1; sleep 0.2
+    done
+  }
+  manager() { echo "State $(prop /org/rttloc/Locator1 Manager State), StateReason $(prop /org/rttloc/Locator1 Manager StateReason)"; }
+  # Recorded, so the results the daemon got (the watchdog's reason among them) can be read back.
+  start_daemon --record /tmp/kill.replay.jsonl
+  wait_for /tmp/medium2.log '^hanging' 30 && kill -9 "$medium"
+  if state_is '"degraded"' 30 && kill -0 "$daemon" 2>/dev/null &&
+     grep -q '"reason":"measurement timed out' /tmp/kill.replay.jsonl; then
+    echo "INFO busctl after the kill: $(manager)"
+    grep -o '"reason":"[^"]*"' /tmp/kill.replay.jsonl | sort | uniq -c | sed 's/^/INFO recorded: /'
+    pass "$kill_name"
+    hwsim-medium del-radio "$idx"
+    if state_is '"no-device"' 15; then
+      echo "INFO busctl after deleting the radio: $(manager)"
+      new_radio
+      if state_is '"ranging"' 45; then
+        echo "INFO busctl after the radio came back: $(manager)"
+        pass "$back_name"
+      else
+        fail "$back_name" "never ranging again: $(manager)"; sed 's/^/INFO   rttlocd: /' /tmp/rttlocd.log | tail -20
+      fi
+    else
+      fail "$back_name" "no no-device state: $(manager)"
+    fi
+  else
+    fail "$kill_name" "$(manager)"; sed 's/^/INFO   rttlocd: /' /tmp/rttlocd.log | tail -20
+    fail "$back_name" "not reached"
+  fi
+  stop_daemon
+  kill "$medium" 2>/dev/null
+  exit 0
+fi
+rttloc-kprobe locate /etc/site.json 60 /tmp/medium3.log >/tmp/locate2.txt 2>&1 &
+probe=$!
+wait_for /tmp/medium2.log '^hanging' 30 && kill -9 "$medium"
+wait_for /tmp/locate2.txt '^last_error .*measurement timed out' 10
+sleep 3
+if kill -0 "$probe" 2>/dev/null && grep -q '^last_error .*measurement timed out' /tmp/locate2.txt; then
+  pass "$kill_name"
+  recovered_name="$back_name"
+  hwsim-medium del-radio "$idx"
+  wait_for /tmp/locate2.txt '^health no-device' 10 || echo "INFO no no-device state seen"
+  new_radio
   if wait_for /tmp/locate2.txt "^device $sta2 .* state (idle|ranging)" 20 &&
      grep -q '^health no-device' /tmp/locate2.txt &&
      wait_for /tmp/medium3.log '^answered' 20; then
     sleep 4
-    after=$(awk -v n="$(grep -c '' /tmp/medium3.log)" '/^fix /' /tmp/locate2.txt | wc -l)
     pass "$recovered_name"
   else
     fail "$recovered_name" "see below"
     grep -vE '^(error|fix) ' /tmp/locate2.txt | sed 's/^/INFO   /' | tail -30
   fi
 else
-  fail "6.12 killing the medium mid-measurement is reported and the backend keeps working" "see below"
+  fail "$kill_name" "see below"
   sed 's/^/INFO   /' /tmp/locate2.txt | grep -v ' fix ' | tail -30
-  fail "6.12 a radio that goes away and comes back is no-device, then used again" "not reached"
+  fail "$back_name" "not reached"
 fi
 kill "$probe" 2>/dev/null; wait "$probe" 2>/dev/null
 kill "$medium" 2>/dev/null

@@ -94,6 +94,7 @@ class FakeKernel {
   std::vector<GenlMessage> wiphy_parts;
   std::vector<GenlMessage> scan_results;
   int trigger_error = 0;         // TRIGGER_SCAN's answer
+  int dump_error = 0;            // GET_INTERFACE's answer instead of the dump
   std::deque<int> start_errors;  // PEER_MEASUREMENT_START answers in order (then 0)
   std::string start_extack;
   bool up = true;  // false: NEED_WDEV_UP commands get -ENETDOWN
@@ -138,6 +139,10 @@ class FakeKernel {
     sent.push_back({channel->kind(), m, flags, seq});
     switch (m.cmd) {
       case NL80211_CMD_GET_INTERFACE:
+        if (dump_error) {
+          channel->Deliver(ErrorFrame(seq, dump_error));
+          break;
+        }
         for (const GenlMessage& i : interfaces) channel->Deliver(DataFrame(i, seq));
         channel->Deliver(DoneFrame(seq));
         break;

@@ -492,6 +492,21 @@ TEST_F(Nl80211RadioTest, ARemovedInterfaceIsNoDeviceAndANewOneIsPickedUp) {
   EXPECT_EQ(radio_->Interface()->name, "wlan3");
 }
 
+TEST_F(Nl80211RadioTest, AFailedDiscoveryKeepsTheReasonTheDeviceWasLostFor) {
+  SetUpKernel();
+  Make();
+  kernel_.dump_error = -ENOBUFS;
+  kernel_.Event(testing::InterfaceMessage(kIfindex, "wlan2", 2, "02:00:00:00:02:00",
+                                          NL80211_CMD_DEL_INTERFACE));
+  Events(now_ + 0.1);
+  EXPECT_EQ(radio_->Health().reason, "wlan2 was removed");
+  EXPECT_EQ(radio_->LastError(), "GET_INTERFACE: No buffer space available (-105)");
+  EXPECT_EQ(radio_->NextEventTime(), now_ + 2.0);  // tried again
+  kernel_.dump_error = 0;
+  Events(now_ + 2.0);
+  EXPECT_EQ(radio_->Health().availability, core::RadioAvailability::kAvailable);
+}
+
 TEST_F(Nl80211RadioTest, RawMeasurementsGoOutAsGiven) {
   SetUpKernel();
   Make();
