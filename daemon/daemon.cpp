@@ -56,6 +56,9 @@ std::filesystem::path Absolute(const std::filesystem::path& path,
   return (base / path).lexically_normal();
 }
 
+// The Locator's processing clock: how long each range event takes, for the debug log.
+double ProcessingMs() { return static_cast<double>(sd::ClockUsec(CLOCK_MONOTONIC)) / 1000.0; }
+
 std::string Format(const char* format, double value) {
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), format, value);
@@ -136,7 +139,8 @@ Result<std::unique_ptr<Daemon::Engine>> Daemon::StartEngine(const Config& config
         std::make_unique<core::RecordingRadio>(backend.radio(), *record_out_, header);
     radio = engine->recorder.get();
   }
-  engine->locator = std::make_unique<core::Locator>(*pipeline, *radio, config.locator);
+  engine->locator =
+      std::make_unique<core::Locator>(*pipeline, *radio, config.locator, ProcessingMs);
   engine->started_s = backend.ToBackend(NowS());
   engine->pipeline = std::move(pipeline);
   engine->backend = opened ? std::move(opened) : std::move(*reuse);
@@ -238,6 +242,7 @@ int Daemon::Run() {
 
 void Daemon::Step() {
   const double host_now = NowS();
+  wake_late_ms_ = (host_now - scheduled_wake_s_) * 1000.0;
   if (engine_) {
     Engine& e = *engine_;
     const double now_s = e.backend->ToBackend(host_now);
@@ -257,12 +262,20 @@ void Daemon::Step() {
         ++suppressed_errors_;
       }
     }
-    for (const core::Fix& fix : step.fixes) Publish(fix);
+    for (size_t i = 0; i < step.fixes.size(); ++i) {
+      Publish(step.fixes[i], i < step.update_ms.size() ? step.update_ms[i] : NAN);
+    }
+    if (!step.fixes.empty() && host_now >= next_housekeeping_s_) {
+      // Housekeeping can mean a hundred AP signals: let the fix's go out first.
+      (void)wake_.ArmAt(loop_->NowUsec());
+      SyncIoWatches();
+      return;
+    }
     if (e.backend->is_replay() && e.locator->Finished()) {
       if (e.backend->loops()) {
         e.backend->StartNextLoop();
-        e.locator =
-            std::make_unique<core::Locator>(*e.pipeline, e.backend->radio(), config_.locator);
+        e.locator = std::make_unique<core::Locator>(*e.pipeline, e.backend->radio(),
+                                                    config_.locator, ProcessingMs);
         Log(LogLevel::kInfo, "replay: the recording ended, round %d starts",
             e.backend->loop_count() + 1);
       } else if (!e.finished) {
@@ -277,15 +290,17 @@ void Daemon::Step() {
   Schedule();
 }
 
-void Daemon::Publish(const core::Fix& fix) {
+void Daemon::Publish(const core::Fix& fix, double update_ms) {
   Engine& e = *engine_;
   service_->PublishFix(
       MakePositionFix(fix, *e.pipeline, RealtimeUsec(fix.t_s), e.backend->truth()));
   e.last_fix_s = fix.t_s;
   ++e.fixes;
   if (sd::MaxLogLevel() >= LogLevel::kDebug) {
-    Log(LogLevel::kDebug, "fix t=%.3f (%.2f, %.2f) level %d +-%.2f m from %zu ranges", fix.t_s,
-        fix.position_m.x(), fix.position_m.y(), fix.level, fix.accuracy_m, fix.used.size());
+    Log(LogLevel::kDebug,
+        "fix t=%.3f (%.2f, %.2f) level %d +-%.2f m from %zu ranges in %.2f ms, woke %.2f ms late",
+        fix.t_s, fix.position_m.x(), fix.position_m.y(), fix.level, fix.accuracy_m, fix.used.size(),
+        update_ms, wake_late_ms_);
   }
 }
 
@@ -388,6 +403,7 @@ void Daemon::Schedule() {
       e.immediate_wakeups = 0;
     }
   }
+  scheduled_wake_s_ = wake_s;
   const double usec = std::max(0.0, wake_s * 1e6);
   if (auto armed = wake_.ArmAt(static_cast<uint64_t>(usec)); !armed) {
     Log(LogLevel::kError, "%s", armed.error().ToString().c_str());

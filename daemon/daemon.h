@@ -62,7 +62,8 @@ class Daemon {
   void Housekeeping(double host_now_s);
   void Schedule();
   void SyncIoWatches();
-  void Publish(const core::Fix& fix);
+  // `update_ms`: how long the pipeline took over the fix's ranges.
+  void Publish(const core::Fix& fix, double update_ms);
   core::Result<void> Reload();
   std::string StatusLine() const;
   sd::ManagerInfo ManagerState(double host_now_s) const;
@@ -83,6 +84,8 @@ class Daemon {
   std::map<int, sd::IoWatch> io_watches_;
   sd::SignalWatch sigterm_, sigint_, sighup_;
   double next_housekeeping_s_ = 0.0;
+  double scheduled_wake_s_ = 0.0;  // for the debug log: how late the loop woke
+  double wake_late_ms_ = 0.0;
   std::string last_status_;
   double last_error_log_s_ = -1e9;
   size_t suppressed_errors_ = 0;

@@ -588,16 +588,7 @@ void LocatorService::SetDevices(std::vector<core::DeviceInfo> devices) {
 }
 
 void LocatorService::Flush() {
-  EmitChanged(bus_, kRootPath, kManagerInterface, manager_changed_);
-  manager_changed_.clear();
-  for (const auto& [ifindex, names] : device_changed_) {
-    EmitChanged(bus_, DevicePath(ifindex), kDeviceInterface, names);
-  }
-  device_changed_.clear();
-  for (const auto& [hex12, names] : ap_changed_) {
-    EmitChanged(bus_, AccessPointPath(hex12), kAccessPointInterface, names);
-  }
-  ap_changed_.clear();
+  // The fix first: it is what clients wait for, and AP refreshes can be a hundred signals.
   if (fix_changed_) {
     // Every flat copy with the struct, in one signal: a client never sees half a fix.
     EmitChanged(bus_, kPositionPath, kPositionInterface,
@@ -618,6 +609,16 @@ void LocatorService::Flush() {
     Check(r, "Updated");
   }
   updates_.clear();
+  EmitChanged(bus_, kRootPath, kManagerInterface, manager_changed_);
+  manager_changed_.clear();
+  for (const auto& [ifindex, names] : device_changed_) {
+    EmitChanged(bus_, DevicePath(ifindex), kDeviceInterface, names);
+  }
+  device_changed_.clear();
+  for (const auto& [hex12, names] : ap_changed_) {
+    EmitChanged(bus_, AccessPointPath(hex12), kAccessPointInterface, names);
+  }
+  ap_changed_.clear();
 }
 
 }  // namespace rttloc::sd

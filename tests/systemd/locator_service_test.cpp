@@ -351,6 +351,25 @@ TEST_F(LocatorServiceTest, AFixIsOnePropertiesChangedWithEveryFlatCopyThenOneUpd
   EXPECT_EQ(used, 7u);
 }
 
+TEST_F(LocatorServiceTest, TheFixGoesOutBeforeAccessPointAndManagerChanges) {
+  service_->SetAccessPoints({SampleAp("a0b1c2000001", "candidate")});
+  Pump();
+  Watch("org.freedesktop.DBus.Properties", "PropertiesChanged");
+  Watch(kPositionInterface, "Updated");
+  service_->SetAccessPoints({SampleAp("a0b1c2000001", "responding")});
+  ManagerInfo info;
+  info.state = "ranging";
+  service_->SetManager(info);
+  service_->PublishFix(SampleFix());
+  Pump();
+  ASSERT_EQ(signals_.size(), 4u);
+  EXPECT_EQ(signals_[0].rfind(std::string("PropertiesChanged ") + kPositionPath, 0), 0u);
+  EXPECT_EQ(signals_[1].rfind("Updated", 0), 0u);
+  EXPECT_EQ(signals_[2].rfind(std::string("PropertiesChanged ") + kRootPath + " ", 0), 0u);
+  EXPECT_EQ(signals_[3], "PropertiesChanged " + AccessPointPath("a0b1c2000001") + " " +
+                             kAccessPointInterface + " State");
+}
+
 TEST_F(LocatorServiceTest, AccessPointsComeChangeAndGo) {
   Watch("org.freedesktop.DBus.ObjectManager", nullptr);
   Watch("org.freedesktop.DBus.Properties", "PropertiesChanged");
