@@ -534,5 +534,184 @@ TEST(ScanRequestTest, ActiveScanCarriesOneWildcardSsid) {
   EXPECT_EQ(p.error().message, "scan: missing attribute SSIDS");
 }
 
+// The rest of the malformed-message matrix: each parser rejects a duplicated, an oversized, an
+// undersized (wrong type) and a missing attribute with a message naming it, and survives every
+// truncation.
+std::string Error(const core::Result<void>& r) { return r.has_value() ? "ok" : r.error().message; }
+template <typename T>
+std::string Error(const core::Result<T>& r) {
+  return r.has_value() ? "ok" : r.error().message;
+}
+
+TEST(MalformedMatrixTest, Interface) {
+  auto parse = [](auto fill) {
+    AttrWriter w;
+    fill(w);
+    return Error(ParseInterface({NL80211_CMD_NEW_INTERFACE, w.Take()}));
+  };
+  EXPECT_EQ(parse([](AttrWriter& w) {
+              w.PutU32(NL80211_ATTR_IFINDEX, 3);
+              w.PutU32(NL80211_ATTR_IFINDEX, 4);
+              w.PutU32(NL80211_ATTR_WIPHY, 0);
+            }),
+            "NEW_INTERFACE interface: NL80211_ATTR_IFINDEX: duplicate attribute");
+  EXPECT_EQ(parse([](AttrWriter& w) {
+              w.PutU64(NL80211_ATTR_IFINDEX, 3);
+              w.PutU32(NL80211_ATTR_WIPHY, 0);
+            }),
+            "NEW_INTERFACE interface: NL80211_ATTR_IFINDEX: u32 with 8 bytes (want 4)");
+  EXPECT_EQ(parse([](AttrWriter& w) {
+              w.PutU32(NL80211_ATTR_IFINDEX, 3);
+              w.PutU16(NL80211_ATTR_WIPHY, 0);
+            }),
+            "NEW_INTERFACE interface: NL80211_ATTR_WIPHY: u32 with 2 bytes (want 4)");
+  EXPECT_EQ(parse([](AttrWriter& w) { w.PutU32(NL80211_ATTR_IFINDEX, 3); }),
+            "NEW_INTERFACE interface: missing attribute NL80211_ATTR_WIPHY");
+  EXPECT_EQ(parse([](AttrWriter& w) {
+              w.PutU32(NL80211_ATTR_IFINDEX, 3);
+              w.PutU32(NL80211_ATTR_WIPHY, 0);
+              w.PutString(NL80211_ATTR_IFNAME, "a-name-longer-than-ifnamsiz");
+            }),
+            "NEW_INTERFACE interface: NL80211_ATTR_IFNAME: 28 bytes (at most 16)");
+}
+
+TEST(MalformedMatrixTest, WiphyOversizedMaxPeers) {
+  AttrWriter w;
+  w.PutU32(NL80211_ATTR_WIPHY, 1);
+  const size_t pmsr = w.BeginNested(NL80211_ATTR_PEER_MEASUREMENTS);
+  w.PutU64(NL80211_PMSR_ATTR_MAX_PEERS, 4);
+  w.EndNested(pmsr);
+  std::map<uint32_t, WiphyInfo> wiphys;
+  EXPECT_EQ(Error(MergeWiphyMessage({NL80211_CMD_NEW_WIPHY, w.Take()}, wiphys)),
+            "wiphy 1: NL80211_ATTR_PEER_MEASUREMENTS: NL80211_PMSR_ATTR_MAX_PEERS: u32 with 8 "
+            "bytes (want 4)");
+  AttrWriter no_index;
+  no_index.PutString(NL80211_ATTR_WIPHY_NAME, "phy0");
+  EXPECT_EQ(Error(MergeWiphyMessage({NL80211_CMD_NEW_WIPHY, no_index.Take()}, wiphys)),
+            "NEW_WIPHY wiphy: missing attribute NL80211_ATTR_WIPHY");
+}
+
+TEST(MalformedMatrixTest, ScanNotice) {
+  AttrWriter dup;
+  dup.PutU32(NL80211_ATTR_IFINDEX, 5);
+  dup.PutU32(NL80211_ATTR_IFINDEX, 6);
+  EXPECT_EQ(Error(ParseScanNotice({NL80211_CMD_NEW_SCAN_RESULTS, dup.Take()})),
+            "NEW_SCAN_RESULTS event: NL80211_ATTR_IFINDEX: duplicate attribute");
+  AttrWriter small;
+  small.PutU32(NL80211_ATTR_WDEV, 1);
+  EXPECT_EQ(Error(ParseScanNotice({NL80211_CMD_NEW_SCAN_RESULTS, small.Take()})),
+            "NEW_SCAN_RESULTS event: NL80211_ATTR_WDEV: u64 with 4 bytes (want 8)");
+  // Every attribute of a scan event is optional (a wdev-only device has no ifindex): none missing.
+  EXPECT_EQ(Error(ParseScanNotice({NL80211_CMD_NEW_SCAN_RESULTS, {}})), "ok");
+  const GenlMessage m = testing::ScanNoticeMessage(NL80211_CMD_SCAN_ABORTED, 5, 1);
+  EXPECT_GT(FailingPrefixes(m, [](const GenlMessage& x) { return ParseScanNotice(x); }), 0);
+}
+
+TEST(MalformedMatrixTest, PmsrComplete) {
+  AttrWriter dup;
+  dup.PutU64(NL80211_ATTR_COOKIE, 1);
+  dup.PutU64(NL80211_ATTR_COOKIE, 1);
+  EXPECT_EQ(Error(ParsePmsrComplete({NL80211_CMD_PEER_MEASUREMENT_COMPLETE, dup.Take()})),
+            "PEER_MEASUREMENT_COMPLETE: NL80211_ATTR_COOKIE: duplicate attribute");
+  AttrWriter small;
+  small.PutU32(NL80211_ATTR_COOKIE, 1);
+  EXPECT_EQ(Error(ParsePmsrComplete({NL80211_CMD_PEER_MEASUREMENT_COMPLETE, small.Take()})),
+            "PEER_MEASUREMENT_COMPLETE: NL80211_ATTR_COOKIE: u64 with 4 bytes (want 8)");
+  AttrWriter big;
+  const uint8_t twelve[12] = {};
+  big.Put(NL80211_ATTR_COOKIE, twelve);
+  EXPECT_EQ(Error(ParsePmsrComplete({NL80211_CMD_PEER_MEASUREMENT_COMPLETE, big.Take()})),
+            "PEER_MEASUREMENT_COMPLETE: NL80211_ATTR_COOKIE: u64 with 12 bytes (want 8)");
+  const GenlMessage m = testing::PmsrCompleteMessage(5);
+  EXPECT_GT(FailingPrefixes(m, [](const GenlMessage& x) { return ParsePmsrComplete(x); }), 0);
+  EXPECT_EQ(Error(ParsePmsrComplete(testing::PmsrResultMessage(5, PeerSpec{}))),
+            "PMSR complete: unexpected command PEER_MEASUREMENT_RESULT");
+}
+
+TEST(MalformedMatrixTest, PmsrResultOversizedStatusAndMissingPeerAddress) {
+  auto peer_message = [](auto fill_peer) {
+    AttrWriter w;
+    w.PutU64(NL80211_ATTR_COOKIE, 1);
+    const size_t pmsr = w.BeginNested(NL80211_ATTR_PEER_MEASUREMENTS);
+    const size_t peers = w.BeginNested(NL80211_PMSR_ATTR_PEERS);
+    const size_t item = w.BeginNested(1);
+    fill_peer(w);
+    w.EndNested(item);
+    w.EndNested(peers);
+    w.EndNested(pmsr);
+    return Error(ParsePmsrResult({NL80211_CMD_PEER_MEASUREMENT_RESULT, w.Take()}));
+  };
+  EXPECT_EQ(peer_message([](AttrWriter& w) {
+              w.PutMac(NL80211_PMSR_PEER_ATTR_ADDR, testing::Mac("02:00:00:00:00:00"));
+              const size_t resp = w.BeginNested(NL80211_PMSR_PEER_ATTR_RESP);
+              w.PutU64(NL80211_PMSR_RESP_ATTR_STATUS, 0);
+              w.EndNested(resp);
+            }),
+            "PMSR peer 02:00:00:00:00:00 NL80211_PMSR_PEER_ATTR_RESP: "
+            "NL80211_PMSR_RESP_ATTR_STATUS: u32 with 8 "
+            "bytes (want 4)");
+  EXPECT_EQ(peer_message([](AttrWriter& w) {
+              const size_t resp = w.BeginNested(NL80211_PMSR_PEER_ATTR_RESP);
+              w.PutU32(NL80211_PMSR_RESP_ATTR_STATUS, 0);
+              w.EndNested(resp);
+            }),
+            "PMSR peer: missing attribute NL80211_PMSR_PEER_ATTR_ADDR");
+  AttrWriter no_peers;
+  no_peers.PutU64(NL80211_ATTR_COOKIE, 1);
+  const size_t pmsr = no_peers.BeginNested(NL80211_ATTR_PEER_MEASUREMENTS);
+  no_peers.EndNested(pmsr);
+  EXPECT_EQ(Error(ParsePmsrResult({NL80211_CMD_PEER_MEASUREMENT_RESULT, no_peers.Take()})),
+            "PEER_MEASUREMENT_RESULT peers: missing attribute NL80211_PMSR_ATTR_PEERS");
+}
+
+TEST(MalformedMatrixTest, PeerRequests) {
+  PmsrStartRequest request;
+  request.ifindex = 1;
+  FtmPeerRequest peer;
+  peer.addr = testing::Mac("0a:00:00:00:00:02");
+  peer.freq_mhz = 2412;
+  peer.ftms_per_burst = 2;
+  request.peers = {peer};
+  AttrWriter good;
+  WritePeerMeasurements(request, good);
+  auto nest = SplitAttrs(good.bytes(), "t");
+  ASSERT_TRUE(nest.has_value());
+  const ByteView inner = (*nest)[0].payload;
+  EXPECT_EQ(Error(ParsePeerRequests(inner)), "ok");
+  for (size_t n = 0; n < inner.size(); ++n)
+    (void)ParsePeerRequests(inner.first(n));  // ASan: no overreads
+
+  auto peer_nest = [](auto fill) {
+    AttrWriter w;
+    const size_t peers = w.BeginNested(NL80211_PMSR_ATTR_PEERS);
+    const size_t item = w.BeginNested(1);
+    fill(w);
+    w.EndNested(item);
+    w.EndNested(peers);
+    return Error(ParsePeerRequests(w.bytes()));
+  };
+  auto chan_and_req = [](AttrWriter& w, bool dup_preamble) {
+    const size_t chan = w.BeginNested(NL80211_PMSR_PEER_ATTR_CHAN);
+    w.PutU32(NL80211_ATTR_WIPHY_FREQ, 2412);
+    w.EndNested(chan);
+    const size_t req = w.BeginNested(NL80211_PMSR_PEER_ATTR_REQ);
+    const size_t data = w.BeginNested(NL80211_PMSR_REQ_ATTR_DATA);
+    const size_t ftm = w.BeginNested(NL80211_PMSR_TYPE_FTM);
+    w.PutU32(NL80211_PMSR_FTM_REQ_ATTR_PREAMBLE, 1);
+    if (dup_preamble) w.PutU32(NL80211_PMSR_FTM_REQ_ATTR_PREAMBLE, 1);
+    w.EndNested(ftm);
+    w.EndNested(data);
+    w.EndNested(req);
+  };
+  EXPECT_EQ(peer_nest([&](AttrWriter& w) { chan_and_req(w, false); }),
+            "PMSR peer request: missing attribute NL80211_PMSR_PEER_ATTR_ADDR");
+  EXPECT_EQ(peer_nest([&](AttrWriter& w) {
+              w.PutMac(NL80211_PMSR_PEER_ATTR_ADDR, testing::Mac("0a:00:00:00:00:02"));
+              chan_and_req(w, true);
+            }),
+            "PMSR peer request NL80211_PMSR_TYPE_FTM: NL80211_PMSR_FTM_REQ_ATTR_PREAMBLE: "
+            "duplicate attribute");
+}
+
 }  // namespace
 }  // namespace rttloc::nl80211
