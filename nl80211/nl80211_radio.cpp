@@ -18,6 +18,7 @@ using core::RangeStatus;
 
 constexpr int kScanWork = 0;
 constexpr const char* kLookingReason = "looking for a Wi-Fi device";
+constexpr double kDiscoveryTimeoutS = 10.0;  // a dump whose end was lost (receive overrun)
 constexpr int kRangeWork = 1;
 
 std::string KernelError(const char* what, int error, const std::string& extack) {
@@ -83,6 +84,7 @@ void Nl80211Radio::Submit(const GenlMessage& message, uint16_t flags, PendingReq
 void Nl80211Radio::Discover(double now_s) {
   if (discovering_ || !requests_) return;
   discovering_ = true;
+  discovery_deadline_s_ = now_s + kDiscoveryTimeoutS;
   found_ifaces_.clear();
   found_wiphys_.clear();
   PendingRequest ifaces;
@@ -331,6 +333,7 @@ std::optional<double> Nl80211Radio::NextEventTime() const {
   if (scan_ && scan_active_) consider(scan_->deadline_s);
   if (range_ && range_active_) consider(range_->deadline_s);
   if (next_reprobe_s_) consider(*next_reprobe_s_);
+  if (discovering_) consider(discovery_deadline_s_);
   return next;
 }
 
@@ -459,6 +462,10 @@ void Nl80211Radio::HandleEventFrame(const NetlinkFrame& frame, double now_s) {
 }
 
 void Nl80211Radio::Pump(double now_s) {
+  if (discovering_ && now_s >= discovery_deadline_s_) {
+    discovering_ = false;
+    DiscoveryFailed("device discovery got no answer within 10 s", now_s);
+  }
   if (next_reprobe_s_ && now_s >= *next_reprobe_s_) {
     next_reprobe_s_.reset();
     if (!requests_) {

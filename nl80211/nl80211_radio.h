@@ -147,6 +147,7 @@ class Nl80211Radio final : public core::DeviceRadio {
   uint32_t session_generation_ = 0;
 
   bool discovering_ = false;
+  double discovery_deadline_s_ = 0.0;
   std::vector<InterfaceInfo> found_ifaces_;
   std::map<uint32_t, WiphyInfo> found_wiphys_;
   std::vector<InterfaceInfo> ifaces_;

@@ -95,6 +95,7 @@ class FakeKernel {
   std::vector<GenlMessage> scan_results;
   int trigger_error = 0;         // TRIGGER_SCAN's answer
   int dump_error = 0;            // GET_INTERFACE's answer instead of the dump
+  bool drop_dumps = false;       // GET_INTERFACE gets no answer at all
   std::deque<int> start_errors;  // PEER_MEASUREMENT_START answers in order (then 0)
   std::string start_extack;
   bool up = true;  // false: NEED_WDEV_UP commands get -ENETDOWN
@@ -143,6 +144,7 @@ class FakeKernel {
           channel->Deliver(ErrorFrame(seq, dump_error));
           break;
         }
+        if (drop_dumps) break;  // the answer is lost (a receive overrun)
         for (const GenlMessage& i : interfaces) channel->Deliver(DataFrame(i, seq));
         channel->Deliver(DoneFrame(seq));
         break;

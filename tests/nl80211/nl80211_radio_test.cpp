@@ -507,6 +507,21 @@ TEST_F(Nl80211RadioTest, AFailedDiscoveryKeepsTheReasonTheDeviceWasLostFor) {
   EXPECT_EQ(radio_->Health().availability, core::RadioAvailability::kAvailable);
 }
 
+TEST_F(Nl80211RadioTest, ADiscoveryWhoseAnswerIsLostIsRetried) {
+  SetUpKernel();
+  kernel_.drop_dumps = true;
+  Make();
+  EXPECT_EQ(radio_->Health().availability, core::RadioAvailability::kNoDevice);
+  EXPECT_EQ(radio_->NextEventTime(), now_ + 10.0);
+  kernel_.drop_dumps = false;
+  Events(now_ + 10.0);
+  EXPECT_EQ(radio_->LastError(), "device discovery got no answer within 10 s");
+  EXPECT_EQ(radio_->NextEventTime(), now_ + 2.0);
+  Events(now_ + 2.0);
+  EXPECT_EQ(radio_->Health().availability, core::RadioAvailability::kAvailable);
+  EXPECT_EQ(kernel_.SentCommands(NL80211_CMD_GET_INTERFACE).size(), 2u);
+}
+
 TEST_F(Nl80211RadioTest, RawMeasurementsGoOutAsGiven) {
   SetUpKernel();
   Make();
