@@ -49,6 +49,7 @@ struct DeviceInfo {
   bool ftm_initiator = false;
   uint32_t max_peers = 0;               // FTM peers per request
   std::vector<std::string> bandwidths;  // FTM bandwidths offered: "20", "40", "80", "160", ...
+  std::vector<std::string> ranging_modes;  // RangingModeName()s offered ("two_sided", "one_sided")
   DeviceState state = DeviceState::kUnsupported;
 
   bool operator==(const DeviceInfo&) const = default;

@@ -247,6 +247,10 @@ std::vector<core::DeviceInfo> Nl80211Radio::Devices() const {
       d.ftm_initiator = true;
       d.max_peers = w->second.ftm->max_peers;
       d.bandwidths = w->second.ftm->BandwidthNames();
+      d.ranging_modes = {std::string(core::RangingModeName(core::RangingMode::kTwoSided))};
+      if (w->second.ftm->one_sided) {
+        d.ranging_modes.push_back(std::string(core::RangingModeName(core::RangingMode::kOneSided)));
+      }
     }
     const bool chosen = iface_ && iface_->ifindex == i.ifindex;
     if (chosen && down_) {

@@ -95,6 +95,7 @@ TEST_F(Nl80211RadioTest, FindsTheFtmCapableStationInterfaceAndItsCapability) {
   EXPECT_EQ(devices[0].wiphy, 2u);
   EXPECT_TRUE(devices[0].ftm_initiator);
   EXPECT_EQ(devices[0].max_peers, 4u);
+  EXPECT_EQ(devices[0].ranging_modes, (std::vector<std::string>{"two_sided"}));
   EXPECT_EQ(devices[0].state, core::DeviceState::kIdle);
   // The split dump was asked for.
   auto dumps = kernel_.SentCommands(NL80211_CMD_GET_WIPHY);
