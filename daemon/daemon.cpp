@@ -265,8 +265,10 @@ void Daemon::Step() {
     for (size_t i = 0; i < step.fixes.size(); ++i) {
       Publish(step.fixes[i], i < step.update_ms.size() ? step.update_ms[i] : NAN);
     }
-    if (!step.fixes.empty() && host_now >= next_housekeeping_s_) {
-      // Housekeeping can mean a hundred AP signals: let the fix's go out first.
+    if (!step.fixes.empty() && host_now >= next_housekeeping_s_ && !housekeeping_deferred_) {
+      // Housekeeping can mean a hundred AP signals: let the fix's go out first (once: a fast
+      // replay has a fix in every step).
+      housekeeping_deferred_ = true;
       (void)wake_.ArmAt(loop_->NowUsec());
       SyncIoWatches();
       return;
@@ -306,6 +308,7 @@ void Daemon::Publish(const core::Fix& fix, double update_ms) {
 
 void Daemon::Housekeeping(double host_now_s) {
   next_housekeeping_s_ = host_now_s + kHousekeepingS;
+  housekeeping_deferred_ = false;
   if (engine_) {
     Engine& e = *engine_;
     const double now_s = e.backend->ToBackend(host_now_s);

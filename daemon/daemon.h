@@ -84,7 +84,8 @@ class Daemon {
   std::map<int, sd::IoWatch> io_watches_;
   sd::SignalWatch sigterm_, sigint_, sighup_;
   double next_housekeeping_s_ = 0.0;
-  double scheduled_wake_s_ = 0.0;  // for the debug log: how late the loop woke
+  bool housekeeping_deferred_ = false;  // by one loop turn, after a fix
+  double scheduled_wake_s_ = 0.0;       // for the debug log: how late the loop woke
   double wake_late_ms_ = 0.0;
   std::string last_status_;
   double last_error_log_s_ = -1e9;

@@ -264,5 +264,32 @@ class ReplayVenueTest(unittest.TestCase):
         self.assertIn("Laboratory", text)
 
 
+class FastReplayTest(unittest.TestCase):
+    """At 100 times real time (hundreds of fixes a second) the once-a-second refresh of the State
+    and the AccessPoint objects still happens."""
+
+    def test_state_and_access_points_keep_up_with_a_fast_replay(self):
+        venue = harness.Venue("Laboratory", fit_walk="113")
+        bus = harness.Bus("session")
+        try:
+            daemon = harness.Daemon(bus, ["--backend", "replay", "--replay", venue.replay("124"),
+                                          "--site", venue.calibrated_site, "--speed", "100"])
+            time.sleep(3.0)
+            connection = bus.connect()
+            root = connection.get_object(harness.BUS_NAME, harness.ROOT)
+            state = root.Get(harness.MANAGER_IFACE, "State",
+                             dbus_interface="org.freedesktop.DBus.Properties")
+            managed = root.GetManagedObjects(dbus_interface="org.freedesktop.DBus.ObjectManager")
+            connection.close()
+            self.assertEqual(str(state), "ranging")
+            aps = [i[harness.AP_IFACE] for i in managed.values() if harness.AP_IFACE in i]
+            self.assertGreater(len(aps), 0)
+            self.assertTrue(any(str(ap["State"]) == "responding" for ap in aps))
+            self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        finally:
+            bus.close()
+            venue.close()
+
+
 if __name__ == "__main__":
     unittest.main()
