@@ -62,6 +62,7 @@ add_library(rttloc_core STATIC
   core/replay_session.cpp
   core/result.cpp
   core/selector.cpp
+  core/self_calibration.cpp
   core/sim/dense_replay.cpp
   core/sim/geometry.cpp
   core/sim/random_field.cpp

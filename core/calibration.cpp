@@ -40,25 +40,9 @@ double Median(std::vector<double> values) {
 OffsetFit FitOneOffset(const std::vector<const CalibrationSample*>& samples,
                        const ObservationModel& model, double guess_m) {
   auto nll = [&](double offset) { return NegativeLogLikelihood(samples, model, offset); };
-  const double span_m = 30.0, coarse_m = 0.25;
-  double best = guess_m, best_value = nll(guess_m);
-  for (double offset = guess_m - span_m; offset <= guess_m + span_m; offset += coarse_m) {
-    const double value = nll(offset);
-    if (value < best_value) best = offset, best_value = value;
-  }
-  double low = best - coarse_m, high = best + coarse_m;
-  const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
-  double a = high - ratio * (high - low), b = low + ratio * (high - low);
-  double value_a = nll(a), value_b = nll(b);
-  for (int i = 0; i < 40; ++i) {
-    if (value_a < value_b) {
-      high = b, b = a, value_b = value_a, a = high - ratio * (high - low), value_a = nll(a);
-    } else {
-      low = a, a = b, value_a = value_b, b = low + ratio * (high - low), value_b = nll(b);
-    }
-  }
+  const double span_m = 30.0;
   OffsetFit fit;
-  fit.offset_m = 0.5 * (low + high);
+  fit.offset_m = MinimizeScan(nll, guess_m - span_m, guess_m + span_m, 0.25);
   fit.n = samples.size();
   const double minimum = nll(fit.offset_m);
   // Profile interval: walk out in small steps until the log-likelihood has dropped by 1.92.

@@ -73,4 +73,26 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
   return result;
 }
 
+double MinimizeScan(const std::function<double(double)>& f, double low, double high,
+                    double coarse_step) {
+  double best = low, best_value = f(low);
+  for (double x = low + coarse_step; x <= high; x += coarse_step) {
+    const double value = f(x);
+    if (value < best_value) best = x, best_value = value;
+  }
+  double a_end = std::max(low, best - coarse_step), b_end = std::min(high, best + coarse_step);
+  const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
+  double a = b_end - ratio * (b_end - a_end), b = a_end + ratio * (b_end - a_end);
+  double value_a = f(a), value_b = f(b);
+  for (int i = 0; i < 40; ++i) {
+    if (value_a < value_b) {
+      b_end = b, b = a, value_b = value_a, a = b_end - ratio * (b_end - a_end), value_a = f(a);
+    } else {
+      a_end = a, a = b, value_a = value_b, b = a_end + ratio * (b_end - a_end), value_b = f(b);
+    }
+  }
+  const double middle = 0.5 * (a_end + b_end);
+  return f(middle) <= best_value ? middle : best;
+}
+
 }  // namespace rttloc::core

@@ -21,6 +21,11 @@ struct NelderMeadResult {
   bool converged = false;
 };
 
+// One-dimensional minimum of f on [low, high]: a scan every `coarse_step` (robust to side minima,
+// such as an outlier's bump in a likelihood), then golden-section search around the best point.
+double MinimizeScan(const std::function<double(double)>& f, double low, double high,
+                    double coarse_step);
+
 // Minimises f from `start`, with an initial simplex of `step` along each axis.
 NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::VectorXd&)>& f,
                                     const Eigen::VectorXd& start, const Eigen::VectorXd& step,

@@ -31,6 +31,7 @@ Result<void> PipelineOptions::Validate() const {
   RTTLOC_RETURN_IF_ERROR(selection.Validate());
   RTTLOC_RETURN_IF_ERROR(one_sided.Validate());
   RTTLOC_RETURN_IF_ERROR(two_sided.Validate());
+  RTTLOC_RETURN_IF_ERROR(self_calibration.Validate());
   if (!(rate_step_m >= 0.01 && rate_step_m <= 1.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "rate vector step must be 0.01..1 m");
   }
@@ -55,7 +56,7 @@ Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map
       transition_(map_, options.motion),
       one_sided_(options.one_sided),
       two_sided_(options.two_sided),
-      offsets_(site.offsets),
+      calibrator_(site_, map_, options.self_calibration, one_sided_, two_sided_),
       aps_(site_) {
   multilateration_ = OptionsForSite(
       site_, site_.floors.front().level, options.grid.device_height_m,
@@ -79,12 +80,20 @@ RangeRequest Pipeline::NextRequest(double now_s, const RadioCapabilities& capabi
 
 std::optional<double> Pipeline::OffsetFor(const MacAddress& bssid, int freq_mhz,
                                           RangingMode mode) const {
+  const auto in_use = OffsetInUseFor(bssid, freq_mhz, mode);
+  if (!in_use) return std::nullopt;
+  return in_use->offset_m;
+}
+
+std::optional<SelfCalibrator::OffsetInUse> Pipeline::OffsetInUseFor(const MacAddress& bssid,
+                                                                    int freq_mhz,
+                                                                    RangingMode mode) const {
   const std::optional<SubBand> band = SubBandFromFrequency(freq_mhz);
-  if (band) {
-    if (auto offset = offsets_.Find({bssid.oui(), *band, mode})) return offset;
+  if (!band) {
+    if (mode == RangingMode::kTwoSided) return SelfCalibrator::OffsetInUse{0.0, 1.0};
+    return std::nullopt;
   }
-  if (mode == RangingMode::kTwoSided) return 0.0;  // two-sided offsets are small: a fair default
-  return std::nullopt;
+  return calibrator_.Offset({bssid.oui(), *band, mode});
 }
 
 double Pipeline::MaxDistanceTo(const Eigen::Vector3d& ap_m) const {
@@ -111,6 +120,7 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
 
   rates_.clear();
   observations_.clear();
+  observed_.clear();
   std::vector<MacAddress> used;
   for (const RangeResult& result : event.results) {
     ++counters_.results;
@@ -119,11 +129,17 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
       ++counters_.not_in_site;
       continue;
     }
-    const std::optional<double> offset = OffsetFor(result.bssid, result.freq_mhz, result.mode);
+    const auto in_use = OffsetInUseFor(result.bssid, result.freq_mhz, result.mode);
+    const std::optional<double> offset =
+        in_use ? std::optional<double>(in_use->offset_m) : std::nullopt;
     aps_.OnResult(result, event.t_s, offset);
     if (result.status != RangeStatus::kSuccess) {
       ++counters_.failures;
       continue;
+    }
+    if (const auto band = SubBandFromFrequency(result.freq_mhz)) {
+      observed_.push_back(
+          {{result.bssid.oui(), *band, result.mode}, record->ap_index, result.dist_m});
     }
     if (!offset) {
       ++counters_.no_offset;
@@ -136,7 +152,8 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
                                           ? static_cast<const ObservationModel&>(one_sided_)
                                           : two_sided_;
       rates_.push_back(BuildRateVector(model, corrected_m, ap_m, MaxDistanceTo(ap_m),
-                                       options_.rate_step_m, options_.evidence_exponent));
+                                       options_.rate_step_m, options_.evidence_exponent,
+                                       in_use->sd_m));
     } else {
       // Weights as a user would set them: the reported spread, floored at what the mode can do
       // (one-sided: the paper's sigma at that range).
@@ -149,6 +166,11 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
     used.push_back(result.bssid);
     ++counters_.used;
   }
+  std::optional<PriorFix> prior;
+  if (last_fix_) {
+    prior = PriorFix{last_fix_->t_s, last_fix_->position_m, last_fix_->z_m, last_fix_->accuracy_m};
+  }
+  calibrator_.Observe(event.t_s, observed_, prior);
   std::optional<Fix> fix = options_.method == PositionMethod::kGrid
                                ? GridFix(event.t_s, dt_s)
                                : MultilaterationFixAt(event.t_s);

@@ -20,6 +20,7 @@
 #include "core/offsets.h"
 #include "core/radio.h"
 #include "core/selector.h"
+#include "core/self_calibration.h"
 #include "core/site.h"
 #include "core/transition.h"
 
@@ -46,6 +47,7 @@ struct PipelineOptions {
   int burst_size = 2;
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;
+  SelfCalibrationOptions self_calibration;
 
   Result<void> Validate() const;
 };
@@ -83,12 +85,19 @@ class Pipeline {
   const GridMap& grid() const { return map_; }
   const GridPosterior& posterior() const { return posterior_; }
   const ApTable& aps() const { return aps_; }
-  const OffsetTable& offsets() const { return offsets_; }
+  // Offsets in use: the site's and the learned ones (core/self_calibration.h).
+  std::vector<LearnedOffset> Offsets() const { return calibrator_.Offsets(); }
+  // Takes offsets learned by an earlier run (the daemon's state file).
+  void RestoreOffsets(const std::vector<LearnedOffset>& offsets) { calibrator_.Restore(offsets); }
   const PipelineOptions& options() const { return options_; }
   const std::optional<Fix>& last_fix() const { return last_fix_; }
   const PipelineCounters& counters() const { return counters_; }
-  // Offset used for a result, if one is known (two-sided falls back to 0).
+  // Offset to subtract from a result now, if one is known (the site's, or a learned one; two-sided
+  // ranges start from 0 m).
   std::optional<double> OffsetFor(const MacAddress& bssid, int freq_mhz, RangingMode mode) const;
+  // The same with the offset's uncertainty.
+  std::optional<SelfCalibrator::OffsetInUse> OffsetInUseFor(const MacAddress& bssid, int freq_mhz,
+                                                            RangingMode mode) const;
 
  private:
   Pipeline(const Site& site, const PipelineOptions& options, GridMap map);
@@ -109,13 +118,14 @@ class Pipeline {
   Estimator estimator_;
   OneSidedModel one_sided_;
   TwoSidedRatioModel two_sided_;
-  OffsetTable offsets_;
+  SelfCalibrator calibrator_;
   ApTable aps_;
   std::optional<double> last_time_s_;
   std::optional<Fix> last_fix_;
   PipelineCounters counters_;
   std::vector<RateVector> rates_;
   std::vector<RangeObservation> observations_;
+  std::vector<ObservedRange> observed_;
   std::deque<std::pair<double, Eigen::Vector2d>> track_;  // recent (t, estimate) for the speed
   MultilaterationOptions multilateration_;
 };

@@ -23,10 +23,12 @@ struct RateVector {
 // Tabulates `model` for corrected range `y_m` on [0, max_distance_m] (one step past it, so every
 // cell whose distance is at most max_distance_m interpolates between two entries).
 // `exponent` (0, 1] tempers the likelihood, r^exponent, for ranges whose errors are correlated with
-// those of earlier epochs (docs/models.md).
+// those of earlier epochs (docs/models.md). `offset_sd_m` > 0 says the offset subtracted from y is
+// itself uncertain (a learned one still settling): the likelihood is then averaged over offsets
+// ~ N(0, offset_sd_m^2) around it (7-point Gauss-Hermite), which widens it.
 RateVector BuildRateVector(const ObservationModel& model, double y_m,
                            const Eigen::Vector3d& ap_position_m, double max_distance_m,
-                           double step_m, double exponent = 1.0);
+                           double step_m, double exponent = 1.0, double offset_sd_m = 0.0);
 
 }  // namespace rttloc::core
 

@@ -66,6 +66,7 @@ int Run(const EvaluateArgs& args) {
   }
 
   std::vector<double> all_errors, all_updates;
+  nlohmann::json offsets = nlohmann::json::array();  // in use at the end of the last replay
   nlohmann::json per_replay = nlohmann::json::array();
   if (!args.json) {
     std::printf("%-28s %7s %8s %8s %8s %8s %8s %9s %9s\n", "replay", "fixes", "median", "p90",
@@ -100,6 +101,17 @@ int Run(const EvaluateArgs& args) {
                        (*session)->update_ms().end());
     nlohmann::json item = core::EvaluationJson(error_stats, update_stats);
     item["replay"] = path;
+    offsets = nlohmann::json::array();
+    for (const core::LearnedOffset& offset : (*session)->pipeline().Offsets()) {
+      offsets.push_back({{"oui", offset.key.oui.ToString()},
+                         {"band", std::string(core::SubBandName(offset.key.band))},
+                         {"mode", std::string(core::RangingModeName(offset.key.mode))},
+                         {"offset_m", offset.offset_m},
+                         {"n", offset.n},
+                         {"source", std::string(core::OffsetSourceName(offset.source))},
+                         {"mismatch", offset.mismatch}});
+    }
+    item["offsets"] = offsets;
     per_replay.push_back(item);
     if (!args.json) {
       const std::string name = std::filesystem::path(path).filename().string();
@@ -128,6 +140,7 @@ int Run(const EvaluateArgs& args) {
     nlohmann::json out = core::EvaluationJson(total, total_updates);
     out["method"] = args.method;
     out["replays"] = per_replay;
+    out["offsets"] = offsets;
     std::printf("%s\n", out.dump(1).c_str());
   } else {
     PrintRow("all", total, total_updates);

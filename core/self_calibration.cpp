@@ -1,0 +1,288 @@
+#include "core/self_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/nelder_mead.h"
+
+namespace rttloc::core {
+namespace {
+
+// The floor mixture is tabulated on corrected ranges [kMixtureLowM, kMixtureHighM].
+constexpr double kMixtureLowM = -20.0;
+constexpr double kMixtureHighM = 260.0;
+constexpr double kMixtureStepM = 0.25;
+constexpr double kDistanceBinM = 0.5;
+
+// Where an initial offset is searched for, per mode.
+constexpr double kOneSidedSearchLowM = 0.0, kOneSidedSearchHighM = 3000.0;
+constexpr double kTwoSidedSearchLowM = -10.0, kTwoSidedSearchHighM = 10.0;
+
+}  // namespace
+
+Result<void> SelfCalibrationOptions::Validate() const {
+  if (!(floor_init_sd_m >= 0.0 && fix_init_sd_m >= 0.0 && min_sd_m >= 0.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "offset sds must not be negative");
+  }
+  if (floor_init_min_aps < 1 || floor_init_patience < 1) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "floor initialisation needs >= 1 AP and patience");
+  }
+  if (init_samples < 5 || refit_every < 5 || window < refit_every) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "self-calibration wants >= 5 initial samples, >= 5 per refit, and a window "
+                     "of at least one refit");
+  }
+  if (!(max_step_m > 0.0) || !(max_fix_accuracy_m > 0.0) || !(max_fix_age_s > 0.0) ||
+      !(mismatch_m > 0.0)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "self-calibration step, fix accuracy, fix age and mismatch must be positive");
+  }
+  return Ok();
+}
+
+std::string_view OffsetSourceName(OffsetSource source) {
+  switch (source) {
+    case OffsetSource::kSite:
+      return "site";
+    case OffsetSource::kPrior:
+      return "prior";
+    case OffsetSource::kInitialised:
+      return "initialised";
+    case OffsetSource::kLearned:
+      return "learned";
+    case OffsetSource::kRestored:
+      return "restored";
+  }
+  return "?";
+}
+
+Result<OffsetSource> ParseOffsetSource(std::string_view name) {
+  for (OffsetSource source : {OffsetSource::kSite, OffsetSource::kPrior, OffsetSource::kInitialised,
+                              OffsetSource::kLearned, OffsetSource::kRestored}) {
+    if (OffsetSourceName(source) == name) return source;
+  }
+  return MakeError(ErrorCode::kParse, "unknown offset source '" + std::string(name) + "'");
+}
+
+SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
+                               const SelfCalibrationOptions& options,
+                               const ObservationModel& one_sided, const ObservationModel& two_sided)
+    : site_(&site), map_(&map), options_(options), one_sided_(&one_sided), two_sided_(&two_sided) {
+  for (const SiteAp& ap : site.aps) {
+    ap_positions_m_.emplace_back(ap.position.x(), ap.position.y(),
+                                 site.AbsoluteZ(ap.level, ap.position.z()));
+  }
+  for (const OffsetEntry& entry : site.offsets) {
+    KeyState state;
+    state.learned = {entry.key, entry.offset_m, 0, OffsetSource::kSite, false, 0.0};
+    state.usable = true;
+    keys_[entry.key] = std::move(state);
+  }
+}
+
+const ObservationModel& SelfCalibrator::ModelFor(RangingMode mode) const {
+  return mode == RangingMode::kOneSided ? *one_sided_ : *two_sided_;
+}
+
+double SelfCalibrator::Prior(const OffsetKey& key) const {
+  return key.mode == RangingMode::kOneSided ? options_.one_sided_prior_m : 0.0;
+}
+
+LearnedOffset SelfCalibrator::PriorOffset(const OffsetKey& key) const {
+  // Two-sided offsets are a metre or two: 0 m with a metre of doubt is usable from the start.
+  const bool two_sided = key.mode == RangingMode::kTwoSided;
+  return {key, Prior(key), 0, OffsetSource::kPrior, false, two_sided ? 1.0 : 0.0};
+}
+
+std::optional<SelfCalibrator::OffsetInUse> SelfCalibrator::Offset(const OffsetKey& key) const {
+  auto it = keys_.find(key);
+  if (it != keys_.end()) {
+    if (!it->second.usable) return std::nullopt;
+    return OffsetInUse{it->second.learned.offset_m, it->second.learned.sd_m};
+  }
+  if (key.mode == RangingMode::kTwoSided) {
+    const LearnedOffset prior = PriorOffset(key);
+    return OffsetInUse{prior.offset_m, prior.sd_m};
+  }
+  return std::nullopt;
+}
+
+const std::vector<float>& SelfCalibrator::FloorMixture(int ap_index, RangingMode mode) {
+  auto [it, inserted] = mixtures_.try_emplace({ap_index, mode});
+  if (!inserted) return it->second;
+  // Distances from every free cell (at the device height of its level) to the AP.
+  const Eigen::Vector3d& ap = ap_positions_m_[ap_index];
+  std::vector<double> weights;
+  for (int level = 0; level < map_->level_count(); ++level) {
+    for (int iy = 0; iy < map_->ny(); ++iy) {
+      for (int ix = 0; ix < map_->nx(); ++ix) {
+        if (!map_->IsFree(map_->Index(level, iy, ix))) continue;
+        const double d =
+            (Eigen::Vector3d(map_->CellX(ix), map_->CellY(iy), map_->DeviceZ(level)) - ap).norm();
+        const size_t bin = static_cast<size_t>(d / kDistanceBinM);
+        if (bin >= weights.size()) weights.resize(bin + 1, 0.0);
+        weights[bin] += 1.0;
+      }
+    }
+  }
+  const ObservationModel& model = ModelFor(mode);
+  const size_t count = static_cast<size_t>((kMixtureHighM - kMixtureLowM) / kMixtureStepM) + 1;
+  std::vector<float>& mixture = it->second;
+  mixture.assign(count, 0.0f);
+  double total = 0.0;
+  for (double w : weights) total += w;
+  for (size_t k = 0; k < count; ++k) {
+    const double r = kMixtureLowM + static_cast<double>(k) * kMixtureStepM;
+    double density = 0.0;
+    for (size_t bin = 0; bin < weights.size(); ++bin) {
+      if (weights[bin] == 0.0) continue;
+      density += weights[bin] * model.Density(r, (static_cast<double>(bin) + 0.5) * kDistanceBinM);
+    }
+    mixture[k] = static_cast<float>(density / total);
+  }
+  return mixture;
+}
+
+void SelfCalibrator::Initialise(KeyState& state) {
+  const RangingMode mode = state.learned.key.mode;
+  const bool one_sided = mode == RangingMode::kOneSided;
+  const double low = one_sided ? kOneSidedSearchLowM : kTwoSidedSearchLowM;
+  const double high = one_sided ? kOneSidedSearchHighM : kTwoSidedSearchHighM;
+  size_t with_fix = 0;
+  std::vector<int> aps;
+  for (const Sample& sample : state.samples) {
+    with_fix += sample.distance_m >= 0.0;
+    if (std::find(aps.begin(), aps.end(), sample.ap_index) == aps.end())
+      aps.push_back(sample.ap_index);
+  }
+  const bool from_fixes = 2 * with_fix >= state.samples.size();
+  if (!from_fixes && aps.size() < options_.floor_init_min_aps &&
+      state.samples.size() < options_.floor_init_patience * options_.init_samples) {
+    return;  // wait for fixes from the other keys
+  }
+  double offset = 0.0;
+  if (from_fixes) {
+    // The filter already knows roughly where it is: fit the offset to those fixes.
+    const ObservationModel& model = ModelFor(mode);
+    auto nll = [&](double o) {
+      double total = 0.0;
+      for (const Sample& sample : state.samples) {
+        if (sample.distance_m >= 0.0) {
+          total -= std::log(model.Density(sample.measured_m - o, sample.distance_m));
+        }
+      }
+      return total;
+    };
+    offset = MinimizeScan(nll, low, high, 0.5);
+    state.learned.sd_m = options_.fix_init_sd_m;
+  } else {
+    std::vector<const std::vector<float>*> mixtures;
+    for (const Sample& sample : state.samples) {
+      mixtures.push_back(&FloorMixture(sample.ap_index, mode));
+    }
+    // Off the mixture's table, a corrected range is as unlikely as an outlier can be.
+    const float floor = static_cast<float>(ModelFor(mode).Density(1e6, 10.0));
+    auto nll = [&](double o) {
+      double total = 0.0;
+      for (size_t i = 0; i < state.samples.size(); ++i) {
+        const double u = (state.samples[i].measured_m - o - kMixtureLowM) / kMixtureStepM;
+        const std::vector<float>& mixture = *mixtures[i];
+        float density = floor;
+        if (u >= 0.0 && u < static_cast<double>(mixture.size() - 1)) {
+          density = std::max(floor, mixture[static_cast<size_t>(u + 0.5)]);
+        }
+        total -= std::log(density);
+      }
+      return total;
+    };
+    offset = MinimizeScan(nll, low, high, 0.5);
+    state.learned.sd_m = options_.floor_init_sd_m;
+  }
+  state.learned.offset_m = offset;
+  state.learned.n = state.samples.size();
+  state.learned.source = OffsetSource::kInitialised;
+  state.learned.mismatch = std::fabs(offset - Prior(state.learned.key)) > options_.mismatch_m;
+  state.usable = true;
+  // Learning starts afresh: the samples kept are those with a distance.
+  std::erase_if(state.samples, [](const Sample& sample) { return sample.distance_m < 0.0; });
+  state.since_refit = 0;
+}
+
+void SelfCalibrator::Refit(KeyState& state) {
+  const ObservationModel& model = ModelFor(state.learned.key.mode);
+  auto nll = [&](double offset) {
+    double total = 0.0;
+    for (const Sample& sample : state.samples) {
+      total -= std::log(model.Density(sample.measured_m - offset, sample.distance_m));
+    }
+    return total;
+  };
+  const double current = state.learned.offset_m;
+  const double reach = std::max(10.0, 4.0 * options_.max_step_m);
+  const double best = MinimizeScan(nll, current - reach, current + reach, 0.1);
+  const double step = std::clamp(best - current, -options_.max_step_m, options_.max_step_m);
+  state.learned.offset_m = current + step;
+  // Steps shrink as the offset settles: so does the doubt about it.
+  state.learned.sd_m =
+      std::max(options_.min_sd_m, std::min(state.learned.sd_m, 3.0 * std::fabs(step) + 0.5));
+  state.learned.n += state.since_refit;
+  state.learned.source = OffsetSource::kLearned;
+  state.since_refit = 0;
+}
+
+void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& ranges,
+                             const std::optional<PriorFix>& prior) {
+  if (!options_.enabled) return;
+  const bool confident = prior && prior->accuracy_m <= options_.max_fix_accuracy_m &&
+                         t_s - prior->t_s <= options_.max_fix_age_s;
+  for (const ObservedRange& range : ranges) {
+    auto [it, inserted] = keys_.try_emplace(range.key);
+    KeyState& state = it->second;
+    if (inserted) {
+      state.learned = PriorOffset(range.key);
+      state.usable = range.key.mode == RangingMode::kTwoSided;
+    }
+    if (state.learned.source == OffsetSource::kSite && !options_.refine_site_offsets) continue;
+    double distance_m = -1.0;  // unknown
+    if (confident) {
+      const Eigen::Vector3d device(prior->position_m.x(), prior->position_m.y(), prior->z_m);
+      distance_m = (ap_positions_m_[range.ap_index] - device).norm();
+    }
+    if (state.learned.source == OffsetSource::kPrior && range.key.mode == RangingMode::kOneSided) {
+      state.samples.push_back({range.ap_index, range.measured_m, distance_m});
+      if (state.samples.size() >= options_.init_samples) Initialise(state);
+      // Waiting for fixes: keep the freshest collection, half of it with distances at most.
+      while (state.samples.size() > options_.floor_init_patience * options_.init_samples) {
+        state.samples.pop_front();
+      }
+      continue;
+    }
+    if (!confident) continue;
+    state.samples.push_back({range.ap_index, range.measured_m, distance_m});
+    while (state.samples.size() > options_.window) state.samples.pop_front();
+    if (++state.since_refit >= options_.refit_every) Refit(state);
+  }
+}
+
+std::vector<LearnedOffset> SelfCalibrator::Offsets() const {
+  std::vector<LearnedOffset> offsets;
+  for (const auto& [key, state] : keys_) offsets.push_back(state.learned);
+  return offsets;
+}
+
+void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
+  for (const LearnedOffset& offset : offsets) {
+    if (offset.source == OffsetSource::kPrior || offset.source == OffsetSource::kSite) continue;
+    auto it = keys_.find(offset.key);
+    if (it != keys_.end() && it->second.learned.source == OffsetSource::kSite) continue;
+    KeyState& state = keys_[offset.key];
+    state.learned = offset;
+    state.learned.source = OffsetSource::kRestored;
+    state.usable = true;
+    state.samples.clear();
+    state.since_refit = 0;
+  }
+}
+
+}  // namespace rttloc::core

@@ -1,0 +1,156 @@
+// Self-calibration of offsets while running (Horn 2022 sec. 14's question, and the bootstrapping of
+// Horn's 2020 observation-model paper): offsets per (OUI, sub-band, mode) that the site does not
+// give are learned from the ranges themselves, in two phases.
+//
+//  1. Initialisation, without any position: a one-sided key starts from its prior (SIFS, c x 16 us
+//     / 2 = 2398 m, plus a typical vendor excess) and collects ranges without using them (two-sided
+//     keys start from 0 m, which is close enough to use at once, and go straight to learning).
+//     Once it has enough, its offset is the maximum of the marginal likelihood with the device
+//     anywhere on the free floor: p(y | o) = sum over distances d of w_a(d) p(y - o | d), w_a the
+//     distribution of distances from the free cells to the AP. The search covers 0..3000 m, so an
+//     AP far from the prior (a 450 m one) is found; one more than `mismatch_m` from the prior is
+//     marked as a gross mismatch (re-initialised from the data). If enough of the collected ranges
+//     came while the filter already had confident fixes (from other keys), the initial offset is
+//     instead the maximum-likelihood one given those fixes, over the same range of offsets: the
+//     floor mixture is only for the very start, and only for keys heard from many APs (a few APs
+//     the walk stays near, or far from, would bias it). A new offset is uncertain: its ranges'
+//     likelihoods are widened by its sd (30 m after a floor initialisation, 10 m after one from
+//     fixes), which shrinks as learning's steps get small, so a wrong start cannot drag the filter
+//     while the other keys correct it.
+//  2. Learning (EM with the filter's own estimate as the truth): every range that arrives while the
+//     previous fix is confident becomes a (range, estimated distance) sample; every `refit_every`
+//     samples the key's offset moves towards the maximum-likelihood offset of its recent samples
+//     under the observation model, by at most `max_step_m`. The model's outlier floor makes each
+//     fit robust, the window bounds memory, and the bounded step keeps a bad stretch of fixes from
+//     dragging it far.
+#ifndef RTTLOC_CORE_SELF_CALIBRATION_H_
+#define RTTLOC_CORE_SELF_CALIBRATION_H_
+
+#include <Eigen/Core>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "core/grid_map.h"
+#include "core/observation_model.h"
+#include "core/offsets.h"
+#include "core/result.h"
+#include "core/site.h"
+
+namespace rttloc::core {
+
+struct SelfCalibrationOptions {
+  bool enabled = true;
+  double one_sided_prior_m = kSifsOffsetM + 220.0;  // SIFS plus a typical vendor excess
+  size_t init_samples = 60;                         // ranges collected before a key's first offset
+  // Initialising without positions assumes the device could be anywhere on the floor, which holds
+  // on average over many APs only: a key seen from fewer APs waits for fixes (made by other keys)
+  // unless it has collected `floor_init_patience` times its initial samples with none.
+  size_t floor_init_min_aps = 5;
+  size_t floor_init_patience = 4;
+  double mismatch_m = 300.0;        // an initial offset this far from the prior is a gross mismatch
+  double max_fix_accuracy_m = 5.0;  // learn only from fixes at least this confident
+  double max_fix_age_s = 1.0;
+  size_t refit_every = 20;  // new samples between refits
+  size_t window = 3000;     // samples kept per key
+  double max_step_m = 5.0;  // largest change of an offset per refit
+  // How uncertain a learned offset is taken to be (its ranges' likelihoods are widened by it):
+  // after an initialisation without positions, with positions, and at least ever.
+  double floor_init_sd_m = 30.0;
+  double fix_init_sd_m = 10.0;
+  double min_sd_m = 0.5;
+  bool refine_site_offsets = false;  // the site's offsets are a survey's: keep them
+
+  Result<void> Validate() const;
+};
+
+enum class OffsetSource { kSite, kPrior, kInitialised, kLearned, kRestored };
+std::string_view OffsetSourceName(OffsetSource source);  // "site", "prior", ...
+Result<OffsetSource> ParseOffsetSource(std::string_view name);
+
+struct LearnedOffset {
+  OffsetKey key;
+  double offset_m = 0.0;
+  size_t n = 0;  // ranges that informed it
+  OffsetSource source = OffsetSource::kPrior;
+  bool mismatch = false;  // initialised far from the prior
+  double sd_m = 0.0;      // how uncertain it still is (0 for the site's)
+};
+
+// One successful range of an epoch, raw.
+struct ObservedRange {
+  OffsetKey key;
+  int ap_index = 0;
+  double measured_m = 0.0;
+};
+
+// The position the filter believed in before an epoch.
+struct PriorFix {
+  double t_s = 0.0;
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+  double z_m = 0.0;  // absolute device height
+  double accuracy_m = 0.0;
+};
+
+class SelfCalibrator {
+ public:
+  // `one_sided` and `two_sided` must outlive the calibrator.
+  SelfCalibrator(const Site& site, const GridMap& map, const SelfCalibrationOptions& options,
+                 const ObservationModel& one_sided, const ObservationModel& two_sided);
+
+  struct OffsetInUse {
+    double offset_m = 0.0;
+    double sd_m = 0.0;
+  };
+  // The offset to subtract now and its uncertainty: the site's, or a learned one once initialised;
+  // nullopt while a one-sided key is still collecting ranges (its ranges are then not used).
+  std::optional<OffsetInUse> Offset(const OffsetKey& key) const;
+
+  // Feeds one epoch's successful ranges; `prior` is the fix from before the epoch (nullopt if
+  // none).
+  void Observe(double t_s, const std::vector<ObservedRange>& ranges,
+               const std::optional<PriorFix>& prior);
+
+  // Every key seen or given, in key order.
+  std::vector<LearnedOffset> Offsets() const;
+  // Takes offsets persisted by an earlier run: they are used at once and keep learning. Keys the
+  // site fixes are ignored.
+  void Restore(const std::vector<LearnedOffset>& offsets);
+
+ private:
+  struct Sample {
+    int ap_index;
+    double measured_m;
+    double distance_m;  // from the prior fix; negative while initialising (unknown)
+  };
+  struct KeyState {
+    LearnedOffset learned;
+    std::deque<Sample> samples;
+    size_t since_refit = 0;
+    bool usable = false;  // its ranges may go into the filter
+  };
+  // The prior of a key never seen: usable at once for two-sided keys.
+  LearnedOffset PriorOffset(const OffsetKey& key) const;
+
+  const ObservationModel& ModelFor(RangingMode mode) const;
+  double Prior(const OffsetKey& key) const;
+  void Initialise(KeyState& state);
+  void Refit(KeyState& state);
+  // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
+  const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);
+
+  const Site* site_;
+  const GridMap* map_;
+  SelfCalibrationOptions options_;
+  const ObservationModel* one_sided_;
+  const ObservationModel* two_sided_;
+  std::vector<Eigen::Vector3d> ap_positions_m_;  // absolute
+  std::map<OffsetKey, KeyState> keys_;
+  std::map<std::pair<int, RangingMode>, std::vector<float>> mixtures_;
+};
+
+}  // namespace rttloc::core
+
+#endif  // RTTLOC_CORE_SELF_CALIBRATION_H_

@@ -1,0 +1,177 @@
+#include "core/self_calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "tests/core/test_sites.h"
+
+namespace rttloc::core {
+namespace {
+
+using testing::MakeAp;
+
+// A 60 x 40 m floor with eight APs of one vendor at 4 m and one of another (a 450 m AP).
+Site StoreSite() {
+  Site site = testing::OpenSite(60, 40);
+  const char* bssids[] = {"a0:00:00:00:00:01", "a0:00:00:00:00:02", "a0:00:00:00:00:03",
+                          "a0:00:00:00:00:04", "a0:00:00:00:00:05", "a0:00:00:00:00:06",
+                          "a0:00:00:00:00:07", "a0:00:00:00:00:08"};
+  for (int i = 0; i < 8; ++i) {
+    site.aps.push_back(MakeAp("ap" + std::to_string(i), 5.0 + 15.0 * (i % 4), 8.0 + 24.0 * (i / 4),
+                              4.0, {bssids[i]}));
+  }
+  site.aps.push_back(MakeAp("odd", 30.0, 20.0, 4.0, {"d0:00:00:00:00:01"}));
+  return site;
+}
+
+const OffsetKey kMain{*ParseOui("a0:00:00"), SubBand::k5gLow, RangingMode::kOneSided};
+const OffsetKey kOdd{*ParseOui("d0:00:00"), SubBand::k5gLow, RangingMode::kOneSided};
+
+class SelfCalibrationTest : public ::testing::Test {
+ protected:
+  SelfCalibrationTest()
+      : site_(StoreSite()),
+        map_(*GridMap::Build(site_, GridOptions{})),
+        one_sided_(OneSidedModelParams{}),
+        two_sided_(TwoSidedModelParams{}) {}
+
+  // A range to AP `ap` from `device`: offset plus the model's mean plus Gaussian noise of the
+  // model's sd (or, with probability `wild`, anything in 0..200 m).
+  double Range(int ap, const Eigen::Vector2d& device, double offset_m, double wild = 0.0) {
+    const Eigen::Vector3d a = site_.aps[ap].position;
+    const double d = (Eigen::Vector3d(device.x(), device.y(), 1.2) - a).norm();
+    if (std::uniform_real_distribution<>(0, 1)(random_) < wild) {
+      return offset_m + std::uniform_real_distribution<>(0, 200)(random_);
+    }
+    const OneSidedModelParams paper;
+    return offset_m + OneSidedMean(paper, d) +
+           std::normal_distribution<>(0, OneSidedSigma(paper, d))(random_);
+  }
+  Eigen::Vector2d AnywhereOnTheFloor() {
+    return {std::uniform_real_distribution<>(0, 60)(random_),
+            std::uniform_real_distribution<>(0, 40)(random_)};
+  }
+  // Feeds `epochs` epochs of one range to each of the eight main APs; with `fixes`, the prior fix
+  // is the truth (a perfect filter), else there is none.
+  void Feed(SelfCalibrator& calibrator, int epochs, double offset_m, bool fixes, double wild = 0.0,
+            int first = 0) {
+    for (int e = first; e < first + epochs; ++e) {
+      const Eigen::Vector2d device = AnywhereOnTheFloor();
+      std::vector<ObservedRange> ranges;
+      for (int ap = 0; ap < 8; ++ap)
+        ranges.push_back({kMain, ap, Range(ap, device, offset_m, wild)});
+      std::optional<PriorFix> prior;
+      if (fixes) prior = PriorFix{0.25 * e, device, 1.2, 1.0};
+      calibrator.Observe(0.25 * e, ranges, prior);
+    }
+  }
+
+  Site site_;
+  GridMap map_;
+  OneSidedModel one_sided_;
+  TwoSidedRatioModel two_sided_;
+  std::mt19937 random_{11};
+};
+
+TEST_F(SelfCalibrationTest, AOneSidedKeyWaitsThenInitialisesWithoutAnyPosition) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  Feed(calibrator, 7, 2612.0, /*fixes=*/false);  // 56 ranges: not enough yet
+  EXPECT_FALSE(calibrator.Offset(kMain).has_value());
+  Feed(calibrator, 1, 2612.0, false, 0.0, 7);
+  const auto offset = calibrator.Offset(kMain);
+  ASSERT_TRUE(offset.has_value());
+  EXPECT_NEAR(offset->offset_m, 2612.0, 10.0);
+  EXPECT_DOUBLE_EQ(offset->sd_m, SelfCalibrationOptions{}.floor_init_sd_m);
+  const auto learned = calibrator.Offsets();
+  ASSERT_EQ(learned.size(), 1u);
+  EXPECT_EQ(learned[0].source, OffsetSource::kInitialised);
+  EXPECT_FALSE(learned[0].mismatch);
+}
+
+TEST_F(SelfCalibrationTest, AFarFromPriorApIsFoundAndMarkedAsAGrossMismatch) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  // The odd AP alone: too few APs for the floor, so it waits for fixes, then fits to them.
+  for (int e = 0; e < 80; ++e) {
+    const Eigen::Vector2d device = AnywhereOnTheFloor();
+    calibrator.Observe(
+        0.25 * e, {{kOdd, 8, Range(8, device, 455.0)}},
+        e < 20 ? std::nullopt : std::optional<PriorFix>({0.25 * e, device, 1.2, 1.0}));
+  }
+  const auto offsets = calibrator.Offsets();
+  ASSERT_EQ(offsets.size(), 1u);
+  EXPECT_NE(offsets[0].source, OffsetSource::kPrior);
+  EXPECT_TRUE(offsets[0].mismatch);  // 2618 m prior, 455 m truth
+  EXPECT_NEAR(offsets[0].offset_m, 455.0, 3.0);
+}
+
+TEST_F(SelfCalibrationTest, LearningWithGoodFixesConvergesInBoundedSteps) {
+  SelfCalibrationOptions options;
+  SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2630.0, 100, OffsetSource::kLearned, false, 5.0}});  // 18 m off
+  double previous = 2630.0;
+  for (int round = 0; round < 40; ++round) {
+    Feed(calibrator, 3, 2612.0, /*fixes=*/true, 0.0, 3 * round);
+    const double now = calibrator.Offset(kMain)->offset_m;
+    EXPECT_LE(std::fabs(now - previous), options.max_step_m + 1e-9);
+    previous = now;
+  }
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
+  EXPECT_LT(calibrator.Offset(kMain)->sd_m, 3.0);  // the doubt shrank with the steps
+  EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);
+  EXPECT_GE(calibrator.Offsets()[0].n, 100u + 900u);
+}
+
+TEST_F(SelfCalibrationTest, OutliersAndUnconfidentFixesDoNotMoveIt) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2612.0, 100, OffsetSource::kLearned, false, 1.0}});
+  Feed(calibrator, 150, 2612.0, /*fixes=*/true, /*wild=*/0.2);
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.5);
+  // Fixes less confident than the threshold teach nothing.
+  const double before = calibrator.Offset(kMain)->offset_m;
+  for (int e = 0; e < 100; ++e) {
+    const Eigen::Vector2d device = AnywhereOnTheFloor();
+    std::vector<ObservedRange> ranges;
+    for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, device, 2700.0)});
+    calibrator.Observe(100.0 + 0.25 * e, ranges, PriorFix{100.0 + 0.25 * e, device, 1.2, 9.0});
+  }
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, before);
+}
+
+TEST_F(SelfCalibrationTest, SiteOffsetsStayAndTwoSidedKeysStartAtZero) {
+  site_.offsets.push_back({kMain, 2600.0});
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  Feed(calibrator, 200, 2612.0, /*fixes=*/true);
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2600.0);
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->sd_m, 0.0);
+  EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kSite);
+  const OffsetKey two{*ParseOui("a0:00:00"), SubBand::k5gLow, RangingMode::kTwoSided};
+  ASSERT_TRUE(calibrator.Offset(two).has_value());
+  EXPECT_DOUBLE_EQ(calibrator.Offset(two)->offset_m, 0.0);
+  EXPECT_DOUBLE_EQ(calibrator.Offset(two)->sd_m, 1.0);
+}
+
+TEST_F(SelfCalibrationTest, RestoredOffsetsAreUsedAtOnceAndPriorsAreNotRestored) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2611.0, 5000, OffsetSource::kLearned, false, 0.7},
+                      {kOdd, 2618.0, 0, OffsetSource::kPrior, false, 0.0}});
+  ASSERT_TRUE(calibrator.Offset(kMain).has_value());
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2611.0);
+  EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kRestored);
+  EXPECT_FALSE(calibrator.Offset(kOdd).has_value());
+}
+
+TEST(SelfCalibrationOptionsTest, ValidateRejectsNonsense) {
+  SelfCalibrationOptions options;
+  EXPECT_TRUE(options.Validate().has_value());
+  options.window = 3;
+  EXPECT_FALSE(options.Validate().has_value());
+  options = {};
+  options.max_step_m = 0.0;
+  EXPECT_FALSE(options.Validate().has_value());
+  EXPECT_EQ(*ParseOffsetSource("learned"), OffsetSource::kLearned);
+  EXPECT_FALSE(ParseOffsetSource("guessed").has_value());
+}
+
+}  // namespace
+}  // namespace rttloc::core
