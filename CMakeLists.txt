@@ -61,6 +61,8 @@ add_library(rttloc_core STATIC
   core/replay_radio.cpp
   core/replay_session.cpp
   core/result.cpp
+  core/rssi_calibration.cpp
+  core/rssi_model.cpp
   core/selector.cpp
   core/self_calibration.cpp
   core/sim/dense_replay.cpp

@@ -1,0 +1,205 @@
+#include "core/rssi_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/nelder_mead.h"
+
+namespace rttloc::core {
+namespace {
+
+constexpr double kDistanceBinM = 1.0;
+constexpr double kP0SearchLowDbm = -90.0, kP0SearchHighDbm = 10.0;
+
+// P(N(mean, sd^2) >= threshold).
+double Above(double threshold, double mean, double sd) {
+  return 0.5 * std::erfc((threshold - mean) / (sd * std::sqrt(2.0)));
+}
+
+}  // namespace
+
+Result<void> RssiCalibrationOptions::Validate() const {
+  if (init_samples < 5 || refit_every < 5 || window < refit_every) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "RSSI calibration wants >= 5 initial samples, >= 5 per refit and a window of "
+                     "at least one refit");
+  }
+  if (!(prior_sd_db >= 0.0 && ap_prior_sd_db > 0.0 && min_sd_db >= 0.0 && max_step_db > 0.0 &&
+        max_fix_accuracy_m > 0.0 && max_fix_age_s > 0.0)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "RSSI calibration sds, step, fix accuracy and fix age must be positive");
+  }
+  return Ok();
+}
+
+RssiCalibrator::RssiCalibrator(const Site& site, const GridMap& map, const RssiModel& model,
+                               const RssiCalibrationOptions& options)
+    : model_(&model), map_(&map), options_(options) {
+  for (const SiteAp& ap : site.aps) {
+    ap_positions_m_.emplace_back(ap.position.x(), ap.position.y(),
+                                 site.AbsoluteZ(ap.level, ap.position.z()));
+  }
+}
+
+std::optional<RssiCalibrator::P0InUse> RssiCalibrator::P0(int ap_index, BandFamily family) const {
+  if (!options_.enabled) return P0InUse{model_->params().PriorP0(family), options_.prior_sd_db};
+  auto ap = aps_.find({ap_index, family});
+  if (ap != aps_.end()) return P0InUse{ap->second.learned.p0_dbm, ap->second.learned.sd_db};
+  auto band = bands_.find(family);
+  if (band == bands_.end() || !band->second.p0_dbm) return std::nullopt;
+  return P0InUse{*band->second.p0_dbm, options_.ap_prior_sd_db};
+}
+
+const std::vector<double>& RssiCalibrator::DistanceWeights(int ap_index) {
+  auto [it, inserted] = weights_.try_emplace(ap_index);
+  if (!inserted) return it->second;
+  const Eigen::Vector3d& ap = ap_positions_m_[ap_index];
+  std::vector<double>& weights = it->second;
+  double total = 0.0;
+  for (int level = 0; level < map_->level_count(); ++level) {
+    for (int iy = 0; iy < map_->ny(); ++iy) {
+      for (int ix = 0; ix < map_->nx(); ++ix) {
+        if (!map_->IsFree(map_->Index(level, iy, ix))) continue;
+        const double d =
+            (Eigen::Vector3d(map_->CellX(ix), map_->CellY(iy), map_->DeviceZ(level)) - ap).norm();
+        const size_t bin = static_cast<size_t>(d / kDistanceBinM);
+        if (bin >= weights.size()) weights.resize(bin + 1, 0.0);
+        weights[bin] += 1.0;
+        total += 1.0;
+      }
+    }
+  }
+  for (double& w : weights) w /= std::max(total, 1.0);
+  return weights;
+}
+
+void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
+  size_t with_fix = 0;
+  double weakest_dbm = 0.0;
+  for (const Sample& sample : band.samples) {
+    with_fix += sample.distance_m >= 0.0;
+    weakest_dbm = std::min(weakest_dbm, sample.level_dbm);
+  }
+  const RssiModel& model = *model_;
+  const double sd = model.params().shadow_sd_db;
+  const double exponent = model.params().exponent;
+  const double w = model.params().outlier_weight;
+  double p0 = 0.0;
+  if (2 * with_fix >= band.samples.size()) {
+    p0 = MinimizeScan(
+        [&](double p) {
+          double total = 0.0;
+          for (const Sample& sample : band.samples) {
+            if (sample.distance_m >= 0.0)
+              total -= std::log(model.Density(sample.level_dbm, sample.distance_m, p));
+          }
+          return total;
+        },
+        kP0SearchLowDbm, kP0SearchHighDbm, 0.5);
+  } else {
+    std::vector<const std::vector<double>*> weights;
+    for (const Sample& sample : band.samples) weights.push_back(&DistanceWeights(sample.ap_index));
+    p0 = MinimizeScan(
+        [&](double p) {
+          double total = 0.0;
+          std::map<const std::vector<double>*, double> heard;  // per AP: P(level >= weakest)
+          for (size_t i = 0; i < band.samples.size(); ++i) {
+            const std::vector<double>& ws = *weights[i];
+            double density = 0.0;
+            for (size_t b = 0; b < ws.size(); ++b) {
+              if (ws[b] > 0.0) {
+                density += ws[b] * model.Density(band.samples[i].level_dbm,
+                                                 (static_cast<double>(b) + 0.5) * kDistanceBinM, p);
+              }
+            }
+            auto [it, inserted] = heard.try_emplace(&ws, 0.0);
+            if (inserted) {
+              for (size_t b = 0; b < ws.size(); ++b) {
+                const double mu =
+                    RssiMeanDbm(p, exponent, (static_cast<double>(b) + 0.5) * kDistanceBinM);
+                it->second += ws[b] * ((1.0 - w) * Above(weakest_dbm, mu, sd) + w);
+              }
+            }
+            total -= std::log(std::max(density, 1e-300)) - std::log(std::max(it->second, 1e-300));
+          }
+          return total;
+        },
+        kP0SearchLowDbm, kP0SearchHighDbm, 0.5);
+  }
+  band.p0_dbm = p0;
+  band.n = band.samples.size();
+  // The APs' own learning starts from the common P0 with the samples that have distances.
+  for (const Sample& sample : band.samples) {
+    if (sample.distance_m < 0.0) continue;
+    ApState& state = aps_[{sample.ap_index, family}];
+    if (state.learned.ap_index < 0) {
+      state.learned = {sample.ap_index, family, p0, options_.ap_prior_sd_db, 0};
+    }
+    state.samples.push_back(sample);
+  }
+  band.samples.clear();
+}
+
+void RssiCalibrator::Refit(ApState& state, double band_p0_dbm) {
+  const RssiModel& model = *model_;
+  const double prior_sd = options_.ap_prior_sd_db;
+  auto nlp = [&](double p) {
+    double total = 0.5 * (p - band_p0_dbm) * (p - band_p0_dbm) / (prior_sd * prior_sd);
+    for (const Sample& sample : state.samples) {
+      total -= std::log(model.Density(sample.level_dbm, sample.distance_m, p));
+    }
+    return total;
+  };
+  const double current = state.learned.p0_dbm;
+  const double reach = std::max(10.0, 4.0 * options_.max_step_db);
+  const double best = MinimizeScan(nlp, current - reach, current + reach, 0.25);
+  double step = std::clamp(best - current, -options_.max_step_db, options_.max_step_db);
+  // However the fixes mislead, an AP stays within three prior sds of its band's common P0.
+  const double bound = 3.0 * prior_sd;
+  step = std::clamp(current + step, band_p0_dbm - bound, band_p0_dbm + bound) - current;
+  state.learned.p0_dbm = current + step;
+  state.learned.sd_db =
+      std::max(options_.min_sd_db, std::min(state.learned.sd_db, 3.0 * std::fabs(step) + 0.5));
+  state.learned.n += state.since_refit;
+  state.since_refit = 0;
+}
+
+void RssiCalibrator::Observe(double t_s, const std::vector<RssiLevel>& levels,
+                             const std::optional<PriorFix>& prior) {
+  if (!options_.enabled) return;
+  const bool confident = prior && prior->accuracy_m <= options_.max_fix_accuracy_m &&
+                         t_s - prior->t_s <= options_.max_fix_age_s;
+  for (const RssiLevel& level : levels) {
+    double distance_m = -1.0;
+    if (confident) {
+      const Eigen::Vector3d device(prior->position_m.x(), prior->position_m.y(), prior->z_m);
+      distance_m = (ap_positions_m_[level.ap_index] - device).norm();
+    }
+    const Sample sample{level.ap_index, level.level_dbm, distance_m};
+    BandState& band = bands_[level.family];
+    if (!band.p0_dbm) {
+      band.samples.push_back(sample);
+      if (band.samples.size() >= options_.init_samples) Initialise(level.family, band);
+      continue;
+    }
+    if (!confident) continue;
+    ApState& state = aps_[{level.ap_index, level.family}];
+    if (state.learned.ap_index < 0) {
+      state.learned = {level.ap_index, level.family, *band.p0_dbm, options_.ap_prior_sd_db, 0};
+    }
+    state.samples.push_back(sample);
+    while (state.samples.size() > options_.window) state.samples.pop_front();
+    if (++state.since_refit >= options_.refit_every) Refit(state, *band.p0_dbm);
+  }
+}
+
+std::vector<LearnedP0> RssiCalibrator::Learned() const {
+  std::vector<LearnedP0> learned;
+  for (const auto& [family, band] : bands_) {
+    if (band.p0_dbm) learned.push_back({-1, family, *band.p0_dbm, options_.ap_prior_sd_db, band.n});
+  }
+  for (const auto& [key, state] : aps_) learned.push_back(state.learned);
+  return learned;
+}
+
+}  // namespace rttloc::core

@@ -1,0 +1,117 @@
+// Learning the RSSI model's P0 (core/rssi_model.h) while running, like the offsets of
+// core/self_calibration.h. The path-loss exponent n and the shadowing sd stay at their priors: with
+// one position per epoch and levels whose shadowing belongs to the place, n and P0 trade off along
+// a ridge (a level is explained by a louder AP further away as well as by a quieter one nearer), so
+// only P0 is learned, and n fixed keeps it well-conditioned.
+//
+//  1. Per band family, one common P0 for all APs: the first `init_samples` levels heard are
+//     collected. If half of them came while the filter had confident fixes (FTM), P0 is the
+//     maximum-likelihood one given those fixes; otherwise (RSSI only, or FTM not settled) it is the
+//     maximum of the marginal likelihood with the device anywhere on the free floor,
+//       p(L | P0) = sum_d w_a(d) p(L | d, P0) / sum_d w_a(d) P(L >= L_min | d, P0),
+//     w_a the distribution of distances from the free cells to AP a and L_min the weakest level
+//     heard (scans do not report what they cannot hear: the denominator is that censoring). Until
+//     then the band's levels are not used (the prior P0 can be 20 dB off).
+//  2. Per (AP, band family), EM with the filter's estimate as the truth: levels that arrive
+//     while the previous fix is confident (at most `max_fix_accuracy_m`) become (level, distance)
+//     samples; every `refit_every` samples the AP's P0 moves towards the maximum a posteriori P0
+//     of its recent samples (the model's outlier floor makes it robust; a Gaussian prior of sd
+//     `ap_prior_sd_db` around the band's common P0 keeps a few samples from running away), by at
+//     most `max_step_db`, and never further than 3 `ap_prior_sd_db` from the band's. The P0's sd
+//     (which widens the likelihood) starts at `ap_prior_sd_db` and shrinks as the steps get small.
+#ifndef RTTLOC_CORE_RSSI_CALIBRATION_H_
+#define RTTLOC_CORE_RSSI_CALIBRATION_H_
+
+#include <Eigen/Core>
+#include <deque>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "core/band.h"
+#include "core/grid_map.h"
+#include "core/rssi_model.h"
+#include "core/self_calibration.h"
+#include "core/site.h"
+
+namespace rttloc::core {
+
+struct RssiCalibrationOptions {
+  bool enabled = true;        // off: the prior P0s, with `prior_sd_db` of doubt, from the start
+  double prior_sd_db = 10.0;  // how uncertain an unlearned prior P0 is
+  size_t init_samples = 100;  // levels of a band family before its common P0 is fitted
+  double max_fix_accuracy_m = 5.0;
+  double max_fix_age_s = 1.0;
+  size_t refit_every = 20;
+  size_t window = 600;
+  double max_step_db = 1.0;
+  double ap_prior_sd_db = 4.0;
+  double min_sd_db = 0.5;
+
+  Result<void> Validate() const;
+};
+
+// One level of one (AP, band family) at one epoch.
+struct RssiLevel {
+  int ap_index = 0;
+  BandFamily family = BandFamily::k5g;
+  double level_dbm = 0.0;
+};
+
+struct LearnedP0 {
+  int ap_index = -1;  // -1: the band family's common P0
+  BandFamily family = BandFamily::k5g;
+  double p0_dbm = 0.0;
+  double sd_db = 0.0;
+  size_t n = 0;  // levels that informed it
+};
+
+class RssiCalibrator {
+ public:
+  // `model` must outlive the calibrator.
+  RssiCalibrator(const Site& site, const GridMap& map, const RssiModel& model,
+                 const RssiCalibrationOptions& options);
+
+  struct P0InUse {
+    double p0_dbm = 0.0;
+    double sd_db = 0.0;
+  };
+  // nullopt while the band family's common P0 is still being collected for.
+  std::optional<P0InUse> P0(int ap_index, BandFamily family) const;
+  void Observe(double t_s, const std::vector<RssiLevel>& levels,
+               const std::optional<PriorFix>& prior);
+  // The band families' common P0s, then the APs' own, in key order.
+  std::vector<LearnedP0> Learned() const;
+
+ private:
+  struct Sample {
+    int ap_index;
+    double level_dbm;
+    double distance_m;  // from the prior fix; negative when unknown
+  };
+  struct BandState {
+    std::vector<Sample> samples;  // until initialised
+    std::optional<double> p0_dbm;
+    size_t n = 0;
+  };
+  struct ApState {
+    LearnedP0 learned;
+    std::deque<Sample> samples;
+    size_t since_refit = 0;
+  };
+  void Initialise(BandFamily family, BandState& band);
+  void Refit(ApState& state, double band_p0_dbm);
+  const std::vector<double>& DistanceWeights(int ap_index);  // per 1 m bin, free cells
+
+  const RssiModel* model_;
+  const GridMap* map_;
+  RssiCalibrationOptions options_;
+  std::vector<Eigen::Vector3d> ap_positions_m_;  // absolute
+  std::map<BandFamily, BandState> bands_;
+  std::map<std::pair<int, BandFamily>, ApState> aps_;
+  std::map<int, std::vector<double>> weights_;
+};
+
+}  // namespace rttloc::core
+
+#endif  // RTTLOC_CORE_RSSI_CALIBRATION_H_

@@ -1,0 +1,164 @@
+#include "core/rssi_calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/sim/rng.h"
+#include "tests/core/test_sites.h"
+
+namespace rttloc::core {
+namespace {
+
+using testing::MakeAp;
+
+// A 60 x 40 m floor with twelve APs at 4 m.
+Site TwelveAps() {
+  Site site = testing::OpenSite(60, 40);
+  for (int i = 0; i < 12; ++i) {
+    char bssid[32];
+    std::snprintf(bssid, sizeof bssid, "a0:00:00:00:00:%02x", i + 1);
+    site.aps.push_back(
+        MakeAp("ap" + std::to_string(i), 5.0 + 16.5 * (i % 4), 5.0 + 15.0 * (i / 4), 4.0, {bssid}));
+  }
+  return site;
+}
+
+// True P0s: the APs transmit 20 dBm or so, well above the prior's 0 dBm, and differ by AP.
+double TrueP0(int ap) { return -28.0 + 1.5 * ((ap * 7) % 5) - 3.0; }
+
+class RssiCalibrationTest : public ::testing::Test {
+ protected:
+  RssiCalibrationTest()
+      : site_(TwelveAps()), map_(*GridMap::Build(site_, GridOptions{})), model_(params_) {}
+
+  Eigen::Vector3d ApPosition(int ap) const { return site_.aps[ap].position; }
+
+  // One scan's levels from `device` (z 1.2 m), with the model's own n and a shadowing sd of
+  // `sd_db`; with probability `wild` a level is anything in -100..-20 dBm. Levels below -92 dBm
+  // are not heard.
+  std::vector<RssiLevel> Scan(const Eigen::Vector2d& device, Rng& rng, double sd_db = 6.0,
+                              double wild = 0.0) const {
+    std::vector<RssiLevel> levels;
+    for (int ap = 0; ap < static_cast<int>(site_.aps.size()); ++ap) {
+      const double d = (ApPosition(ap) - Eigen::Vector3d(device.x(), device.y(), 1.2)).norm();
+      double level = RssiMeanDbm(TrueP0(ap), params_.exponent, d) + rng.Normal(0.0, sd_db);
+      if (rng.Uniform() < wild) level = rng.Uniform(-100.0, -20.0);
+      if (level < -92.0) continue;
+      levels.push_back({ap, BandFamily::k5g, level});
+    }
+    return levels;
+  }
+
+  Eigen::Vector2d RandomPoint(Rng& rng) const {
+    return {rng.Uniform(0.5, 59.5), rng.Uniform(0.5, 39.5)};
+  }
+
+  static PriorFix FixAt(const Eigen::Vector2d& p, double t_s, double accuracy_m = 1.0) {
+    return PriorFix{t_s, p, 1.2, accuracy_m};
+  }
+
+  double MeanTrueP0() const {
+    double sum = 0.0;
+    for (int ap = 0; ap < 12; ++ap) sum += TrueP0(ap);
+    return sum / 12.0;
+  }
+
+  RssiModelParams params_;
+  Site site_;
+  GridMap map_;
+  RssiModel model_;
+};
+
+TEST_F(RssiCalibrationTest, NothingIsUsedUntilTheBandIsInitialised) {
+  RssiCalibrator calibrator(site_, map_, model_, RssiCalibrationOptions{});
+  EXPECT_FALSE(calibrator.P0(0, BandFamily::k5g).has_value());
+  RssiCalibrationOptions off;
+  off.enabled = false;
+  RssiCalibrator prior(site_, map_, model_, off);
+  ASSERT_TRUE(prior.P0(0, BandFamily::k5g).has_value());
+  EXPECT_DOUBLE_EQ(prior.P0(0, BandFamily::k5g)->p0_dbm, -46.7);
+  EXPECT_DOUBLE_EQ(prior.P0(0, BandFamily::k5g)->sd_db, 10.0);
+}
+
+TEST_F(RssiCalibrationTest, FromFixesEachApConvergesFromABadStartInBoundedSteps) {
+  RssiCalibrationOptions options;
+  RssiCalibrator calibrator(site_, map_, model_, options);
+  Rng rng(7);
+  double t = 0.0;
+  std::optional<double> previous;
+  double largest_step = 0.0;
+  for (int scan = 0; scan < 600; ++scan, t += 3.0) {
+    const Eigen::Vector2d p = RandomPoint(rng);
+    calibrator.Observe(t, Scan(p, rng), FixAt(p, t - 0.25));
+    if (auto now = calibrator.P0(3, BandFamily::k5g)) {
+      if (previous && scan > 20)
+        largest_step = std::max(largest_step, std::fabs(*previous - now->p0_dbm));
+      previous = now->p0_dbm;
+    }
+  }
+  // The band's common start is the fit to all APs (prior: 16 dB too weak).
+  const std::vector<LearnedP0> learned = calibrator.Learned();
+  ASSERT_FALSE(learned.empty());
+  EXPECT_EQ(learned[0].ap_index, -1);
+  EXPECT_NEAR(learned[0].p0_dbm, MeanTrueP0(), 1.5);
+  for (int ap = 0; ap < 12; ++ap) {
+    const auto p0 = calibrator.P0(ap, BandFamily::k5g);
+    ASSERT_TRUE(p0.has_value());
+    EXPECT_NEAR(p0->p0_dbm, TrueP0(ap), 1.0) << "ap " << ap;
+    EXPECT_LT(p0->sd_db, 2.0);
+  }
+  EXPECT_LE(largest_step, options.max_step_db + 1e-9);
+}
+
+TEST_F(RssiCalibrationTest, OutlierLevelsDoNotDragTheFit) {
+  RssiCalibrator calibrator(site_, map_, model_, RssiCalibrationOptions{});
+  Rng rng(11);
+  double t = 0.0;
+  for (int scan = 0; scan < 600; ++scan, t += 3.0) {
+    const Eigen::Vector2d p = RandomPoint(rng);
+    calibrator.Observe(t, Scan(p, rng, 6.0, 0.15), FixAt(p, t - 0.25));
+  }
+  for (int ap = 0; ap < 12; ++ap) {
+    EXPECT_NEAR(calibrator.P0(ap, BandFamily::k5g)->p0_dbm, TrueP0(ap), 1.5) << "ap " << ap;
+  }
+}
+
+TEST_F(RssiCalibrationTest, WithoutFixesTheFloorMixtureFindsTheBandsLevel) {
+  RssiCalibrator calibrator(site_, map_, model_, RssiCalibrationOptions{});
+  Rng rng(3);
+  double t = 0.0;
+  for (int scan = 0; scan < 40; ++scan, t += 3.0) {
+    calibrator.Observe(t, Scan(RandomPoint(rng), rng), std::nullopt);
+  }
+  const auto p0 = calibrator.P0(5, BandFamily::k5g);
+  ASSERT_TRUE(p0.has_value());
+  EXPECT_NEAR(p0->p0_dbm, MeanTrueP0(), 2.5);
+  // Without confident fixes nothing moves afterwards: RSSI alone cannot run away with itself.
+  const double before = p0->p0_dbm;
+  for (int scan = 0; scan < 200; ++scan, t += 3.0) {
+    const Eigen::Vector2d p = RandomPoint(rng);
+    calibrator.Observe(t, Scan(p, rng), FixAt(p, t - 0.25, 12.0));  // not confident
+  }
+  EXPECT_DOUBLE_EQ(calibrator.P0(5, BandFamily::k5g)->p0_dbm, before);
+}
+
+TEST_F(RssiCalibrationTest, WrongFixesMoveAnApsP0OnlyAsFarAsItsBound) {
+  RssiCalibrationOptions options;
+  RssiCalibrator calibrator(site_, map_, model_, options);
+  Rng rng(5);
+  double t = 0.0;
+  // Fixes always at one corner while the device walks everywhere: the worst EM can be fed.
+  for (int scan = 0; scan < 2000; ++scan, t += 3.0) {
+    calibrator.Observe(t, Scan(RandomPoint(rng), rng), FixAt({1.0, 1.0}, t - 0.25));
+  }
+  const double band = calibrator.Learned()[0].p0_dbm;
+  for (int ap = 0; ap < 12; ++ap) {
+    const double p0 = calibrator.P0(ap, BandFamily::k5g)->p0_dbm;
+    EXPECT_TRUE(std::isfinite(p0));
+    EXPECT_LE(std::fabs(p0 - band), 3.0 * options.ap_prior_sd_db + 1e-9) << "ap " << ap;
+  }
+}
+
+}  // namespace
+}  // namespace rttloc::core
