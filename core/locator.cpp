@@ -27,7 +27,7 @@ std::optional<double> Locator::NextWakeup() const {
     if (t) next = next ? std::min(*next, *t) : *t;
   };
   if (!exhausted_) {
-    if (!radio_.RangingInFlight()) consider(next_range_s_);
+    if (!radio_.RangingInFlight() && pipeline_.options().ftm_enabled) consider(next_range_s_);
     consider(next_scan_s_);
   }
   if (!next_range_s_ && !exhausted_) return next.value_or(0.0);  // never advanced: start now
@@ -42,7 +42,10 @@ LocatorStep Locator::Advance(double now_s) {
 
   for (RadioEvent& event : radio_.Poll(now_s)) {
     if (auto* scan = std::get_if<ScanEvent>(&event)) {
-      pipeline_.OnScan(*scan);
+      const double start_ms = clock_ms_ ? clock_ms_() : 0.0;
+      std::optional<Fix> fix = pipeline_.OnScan(*scan);  // a fix only without FTM
+      if (clock_ms_ && fix) step.update_ms.push_back(clock_ms_() - start_ms);
+      if (fix) step.fixes.push_back(std::move(*fix));
       ++step.scans;
       continue;
     }
@@ -57,6 +60,13 @@ LocatorStep Locator::Advance(double now_s) {
   if (now_s >= *next_scan_s_) {
     if (auto started = radio_.StartScan(now_s); !started) step.errors.push_back(started.error());
     next_scan_s_ = now_s + options_.scan_interval_s;
+  }
+  if (!pipeline_.options().ftm_enabled) {
+    // Scans only: a recording is done when it has no scan left to give.
+    if (radio_.Finished() || (!radio_.NextEventTime() && radio_.ScansExhausted())) {
+      exhausted_ = true;
+    }
+    return step;
   }
   if (now_s >= *next_range_s_ && !radio_.RangingInFlight()) {
     const double period_s = 1.0 / options_.rate_hz;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 namespace rttloc::core {
 
@@ -13,16 +14,49 @@ std::string_view PositionMethodName(PositionMethod method) {
       return "wls";
     case PositionMethod::kLs:
       return "ls";
+    case PositionMethod::kNearest:
+      return "nearest";
   }
   return "?";
 }
 
 Result<PositionMethod> ParsePositionMethod(std::string_view name) {
-  for (PositionMethod method : {PositionMethod::kGrid, PositionMethod::kWls, PositionMethod::kLs}) {
+  for (PositionMethod method : {PositionMethod::kGrid, PositionMethod::kWls, PositionMethod::kLs,
+                                PositionMethod::kNearest}) {
     if (PositionMethodName(method) == name) return method;
   }
   return MakeError(ErrorCode::kInvalidArgument,
-                   "unknown method '" + std::string(name) + "' (want grid, wls or ls)");
+                   "unknown method '" + std::string(name) + "' (want grid, wls, ls or nearest)");
+}
+
+std::string_view RssiUseName(RssiUse use) {
+  switch (use) {
+    case RssiUse::kOff:
+      return "off";
+    case RssiUse::kUnanswered:
+      return "unanswered";
+    case RssiUse::kAll:
+      return "all";
+  }
+  return "?";
+}
+
+Result<RssiUse> ParseRssiUse(std::string_view name) {
+  for (RssiUse use : {RssiUse::kOff, RssiUse::kUnanswered, RssiUse::kAll}) {
+    if (RssiUseName(use) == name) return use;
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "unknown RSSI use '" + std::string(name) + "' (want off, unanswered or all)");
+}
+
+Result<void> RssiOptions::Validate() const {
+  RTTLOC_RETURN_IF_ERROR(model.Validate());
+  RTTLOC_RETURN_IF_ERROR(calibration.Validate());
+  if (!(max_age_s > 0.0) || !(answered_within_s >= 0.0)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "RSSI maximum age must be positive and the answered window not negative");
+  }
+  return Ok();
 }
 
 Result<void> PipelineOptions::Validate() const {
@@ -32,6 +66,15 @@ Result<void> PipelineOptions::Validate() const {
   RTTLOC_RETURN_IF_ERROR(one_sided.Validate());
   RTTLOC_RETURN_IF_ERROR(two_sided.Validate());
   RTTLOC_RETURN_IF_ERROR(self_calibration.Validate());
+  RTTLOC_RETURN_IF_ERROR(rssi.Validate());
+  if (!ftm_enabled && method != PositionMethod::kGrid && method != PositionMethod::kNearest) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "without FTM only the grid and nearest methods can position");
+  }
+  if (!ftm_enabled && method == PositionMethod::kGrid && rssi.use == RssiUse::kOff) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "without FTM the grid needs RSSI (RSSI use must not be off)");
+  }
   if (!(rate_step_m >= 0.01 && rate_step_m <= 1.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "rate vector step must be 0.01..1 m");
   }
@@ -57,15 +100,61 @@ Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map
       one_sided_(options.one_sided),
       two_sided_(options.two_sided),
       calibrator_(site_, map_, options.self_calibration, one_sided_, two_sided_),
+      rssi_model_(options.rssi.model),
+      rssi_calibrator_(site_, map_, rssi_model_, options.rssi.calibration),
       aps_(site_) {
   multilateration_ = OptionsForSite(
       site_, site_.floors.front().level, options.grid.device_height_m,
       options.method == PositionMethod::kLs ? RobustLoss::kNone : RobustLoss::kHuber);
 }
 
-void Pipeline::OnScan(const ScanEvent& event) { aps_.OnScan(event); }
+std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
+  aps_.OnScan(event);
+  // One level per (AP, band family): the mean of its fresh BSSIDs' (one radio, one channel).
+  struct Sum {
+    double level_dbm = 0.0;
+    int count = 0;
+    double seen_s = 0.0;
+    MacAddress bssid;
+  };
+  std::map<std::pair<int, BandFamily>, Sum> sums;
+  for (size_t i = 0; i < event.bss.size(); ++i) {
+    const ScanBss& bss = event.bss[i];
+    const ApRecord* record = aps_.Find(bss.bssid);
+    const std::optional<SubBand> band = SubBandFromFrequency(bss.freq_mhz);
+    if (record == nullptr || !band) continue;
+    const double seen_s = i < event.seen_s.size() ? event.seen_s[i] : event.t_s;
+    auto [it, inserted] = level_seen_s_.try_emplace(bss.bssid, seen_s);
+    if ((!inserted && seen_s <= it->second) || event.t_s - seen_s > options_.rssi.max_age_s) {
+      ++counters_.rssi_stale;
+      continue;
+    }
+    it->second = seen_s;
+    Sum& sum = sums[{record->ap_index, FamilyOf(*band)}];
+    sum.level_dbm += bss.signal_dbm;
+    sum.seen_s = std::max(sum.seen_s, seen_s);
+    if (sum.count++ == 0) sum.bssid = bss.bssid;
+  }
+  for (const auto& [key, sum] : sums) {
+    const RssiLevel level{key.first, key.second, sum.level_dbm / sum.count};
+    std::erase_if(pending_levels_, [&](const PendingLevel& pending) {
+      return pending.level.ap_index == key.first && pending.level.family == key.second;
+    });
+    pending_levels_.push_back({level, sum.seen_s, sum.bssid});
+  }
+  if (options_.ftm_enabled) return std::nullopt;
+  // Without FTM the scan is the epoch.
+  const double dt_s = last_time_s_ ? std::max(0.0, event.t_s - *last_time_s_) : 0.0;
+  last_time_s_ = std::max(event.t_s, last_time_s_.value_or(event.t_s));
+  rates_.clear();
+  observations_.clear();
+  std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, {});
+  if (fix) last_fix_ = fix;
+  return fix;
+}
 
 RangeRequest Pipeline::NextRequest(double now_s, const RadioCapabilities& capabilities) {
+  if (!options_.ftm_enabled) return {};
   SelectionContext context;
   context.now_s = now_s;
   context.capabilities = capabilities;
@@ -166,17 +255,90 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
     used.push_back(result.bssid);
     ++counters_.used;
   }
-  std::optional<PriorFix> prior;
-  if (last_fix_) {
-    prior = PriorFix{last_fix_->t_s, last_fix_->position_m, last_fix_->z_m, last_fix_->accuracy_m};
-  }
-  calibrator_.Observe(event.t_s, observed_, prior);
-  std::optional<Fix> fix = options_.method == PositionMethod::kGrid
-                               ? GridFix(event.t_s, dt_s)
-                               : MultilaterationFixAt(event.t_s);
+  calibrator_.Observe(event.t_s, observed_, LastPriorFix());
+  std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, std::move(used));
   if (!fix) return std::nullopt;
-  fix->used = std::move(used);
   last_fix_ = fix;
+  return fix;
+}
+
+std::optional<PriorFix> Pipeline::LastPriorFix() const {
+  if (!last_fix_) return std::nullopt;
+  return PriorFix{last_fix_->t_s, last_fix_->position_m, last_fix_->z_m, last_fix_->accuracy_m};
+}
+
+std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used) {
+  std::vector<RssiLevel> levels;
+  const RssiOptions& rssi = options_.rssi;
+  const bool rssi_in_grid = options_.method == PositionMethod::kGrid &&
+                            (rssi.use != RssiUse::kOff || !options_.ftm_enabled);
+  for (const PendingLevel& pending : pending_levels_) {
+    if (t_s - pending.seen_s > rssi.max_age_s) continue;
+    levels.push_back(pending.level);
+    if (!rssi_in_grid) continue;
+    if (options_.ftm_enabled && rssi.use == RssiUse::kUnanswered) {
+      // An AP that answers FTM gives far better evidence; its level would mostly repeat it.
+      bool answered = false;
+      for (const ApRecord& record : aps_.records()) {
+        answered |= record.ap_index == pending.level.ap_index && record.last_success_s &&
+                    t_s - *record.last_success_s <= rssi.answered_within_s;
+      }
+      if (answered) continue;
+    }
+    const auto p0 = rssi_calibrator_.P0(pending.level.ap_index, pending.level.family);
+    if (!p0) continue;  // the band's P0 is still being collected for
+    const SiteAp& ap = site_.aps[pending.level.ap_index];
+    const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
+                               site_.AbsoluteZ(ap.level, ap.position.z()));
+    rates_.push_back(BuildRssiRateVector(rssi_model_, pending.level.level_dbm, p0->p0_dbm,
+                                         p0->sd_db, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m,
+                                         options_.evidence_exponent));
+    ++counters_.rssi_used;
+  }
+  pending_levels_.clear();
+  if (rssi.use != RssiUse::kOff || !options_.ftm_enabled) {
+    rssi_calibrator_.Observe(t_s, levels, LastPriorFix());
+  }
+  std::optional<Fix> fix;
+  switch (options_.method) {
+    case PositionMethod::kGrid:
+      fix = GridFix(t_s, dt_s);
+      break;
+    case PositionMethod::kNearest:
+      fix = NearestFixAt(t_s);
+      break;
+    default:
+      fix = MultilaterationFixAt(t_s);
+  }
+  if (fix) fix->used = std::move(used);
+  return fix;
+}
+
+std::optional<Fix> Pipeline::NearestFixAt(double t_s) {
+  const ApRecord* loudest = nullptr;
+  for (const ApRecord& record : aps_.records()) {
+    if (!record.last_scan_s || t_s - *record.last_scan_s > options_.rssi.max_age_s) continue;
+    if (loudest == nullptr || record.scan_signal_dbm > loudest->scan_signal_dbm) loudest = &record;
+  }
+  if (loudest == nullptr) return std::nullopt;
+  const SiteAp& ap = site_.aps[loudest->ap_index];
+  Fix fix;
+  fix.t_s = t_s;
+  fix.position_m = ap.position.head<2>();
+  fix.level = ap.level;
+  fix.z_m = map_.DeviceZ(std::max(0, map_.LevelIndex(ap.level)));
+  // Half the distance to the nearest other AP: the cell of the AP's Voronoi diagram, roughly.
+  double nearest_m = 0.0;
+  for (const SiteAp& other : site_.aps) {
+    if (&other == &ap || other.level != ap.level) continue;
+    const double d = (other.position.head<2>() - ap.position.head<2>()).norm();
+    if (d > 0.0 && (nearest_m == 0.0 || d < nearest_m)) nearest_m = d;
+  }
+  fix.accuracy_m = std::max(0.5 * nearest_m, 1.0);
+  fix.estimate.mean_m = fix.estimate.mode_m = fix.position_m;
+  fix.estimate.level = fix.level;
+  fix.estimate.z_m = fix.z_m;
+  fix.estimate.accuracy_m = fix.accuracy_m;
   return fix;
 }
 

@@ -9,6 +9,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "core/ap_table.h"
@@ -19,6 +20,8 @@
 #include "core/observation_model.h"
 #include "core/offsets.h"
 #include "core/radio.h"
+#include "core/rssi_calibration.h"
+#include "core/rssi_model.h"
 #include "core/selector.h"
 #include "core/self_calibration.h"
 #include "core/site.h"
@@ -31,10 +34,27 @@ enum class EstimatePoint { kMean, kMode };
 // How ranges become a position: the Bayesian grid (ours), or the per-epoch baselines a user would
 // otherwise write: robust weighted least squares (Huber) or plain least squares on the
 // offset-corrected ranges (core/multilateration.h). The baselines keep everything else (offsets,
-// AP selection, timing) the same, so comparisons are side by side.
-enum class PositionMethod { kGrid, kWls, kLs };
-std::string_view PositionMethodName(PositionMethod method);  // "grid", "wls", "ls"
+// AP selection, timing) the same, so comparisons are side by side. `nearest` is the RSSI baseline:
+// the position of the AP heard loudest in the scans of the last `RssiOptions::max_age_s`.
+enum class PositionMethod { kGrid, kWls, kLs, kNearest };
+std::string_view PositionMethodName(PositionMethod method);  // "grid", "wls", "ls", "nearest"
 Result<PositionMethod> ParsePositionMethod(std::string_view name);
+
+// Which APs' scan levels become RSSI observations (core/rssi_model.h) in the grid: none, those of
+// APs that gave no FTM success in the last `answered_within_s`, or all. Without FTM, every AP's.
+enum class RssiUse { kOff, kUnanswered, kAll };
+std::string_view RssiUseName(RssiUse use);  // "off", "unanswered", "all"
+Result<RssiUse> ParseRssiUse(std::string_view name);
+
+struct RssiOptions {
+  RssiUse use = RssiUse::kAll;
+  double max_age_s = 5.0;           // a scan level heard longer ago than this is stale
+  double answered_within_s = 10.0;  // an AP with an FTM success this recent is answering
+  RssiModelParams model;
+  RssiCalibrationOptions calibration;
+
+  Result<void> Validate() const;
+};
 
 struct PipelineOptions {
   GridOptions grid;
@@ -48,6 +68,10 @@ struct PipelineOptions {
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;
   SelfCalibrationOptions self_calibration;
+  // false: no ranging at all; each scan is an epoch and positions come from RSSI alone (NICs
+  // without an FTM initiator).
+  bool ftm_enabled = true;
+  RssiOptions rssi;
 
   Result<void> Validate() const;
 };
@@ -69,13 +93,17 @@ struct PipelineCounters {
   size_t not_in_site = 0;       // BSSIDs the site does not know
   size_t failures = 0;          // no_response or failed
   size_t posterior_resets = 0;  // epochs whose ranges contradicted everything
+  size_t rssi_used = 0;         // scan levels (one per AP and band) that became rate vectors
+  size_t rssi_stale = 0;        // scan entries not used: heard too long ago, or already used
 };
 
 class Pipeline {
  public:
   static Result<std::unique_ptr<Pipeline>> Create(const Site& site, const PipelineOptions& options);
 
-  void OnScan(const ScanEvent& event);
+  // Takes the scan's levels as RSSI observations for the next epoch; without FTM the scan is the
+  // epoch, and its fix (if any) is returned.
+  std::optional<Fix> OnScan(const ScanEvent& event);
   // Targets for a ranging request at `now_s`; may be empty (nothing heard yet).
   RangeRequest NextRequest(double now_s, const RadioCapabilities& capabilities);
   // Predicts to the event's time and updates with its successes. No fix when nothing was usable.
@@ -89,6 +117,8 @@ class Pipeline {
   std::vector<LearnedOffset> Offsets() const { return calibrator_.Offsets(); }
   // Takes offsets learned by an earlier run (the daemon's state file).
   void RestoreOffsets(const std::vector<LearnedOffset>& offsets) { calibrator_.Restore(offsets); }
+  // The RSSI model's learned P0s (core/rssi_calibration.h).
+  std::vector<LearnedP0> RssiP0s() const { return rssi_calibrator_.Learned(); }
   const PipelineOptions& options() const { return options_; }
   const std::optional<Fix>& last_fix() const { return last_fix_; }
   const PipelineCounters& counters() const { return counters_; }
@@ -109,6 +139,11 @@ class Pipeline {
   double WalkingSpeed(double t_s) const;
   // The least-squares baselines' fix for one epoch.
   std::optional<Fix> MultilaterationFixAt(double t_s);
+  // The nearest-AP baseline's fix.
+  std::optional<Fix> NearestFixAt(double t_s);
+  // Pending scan levels into rate vectors (and the RSSI calibrator), then the method's fix.
+  std::optional<Fix> FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used);
+  std::optional<PriorFix> LastPriorFix() const;
 
   Site site_;
   PipelineOptions options_;
@@ -119,6 +154,8 @@ class Pipeline {
   OneSidedModel one_sided_;
   TwoSidedRatioModel two_sided_;
   SelfCalibrator calibrator_;
+  RssiModel rssi_model_;
+  RssiCalibrator rssi_calibrator_;
   ApTable aps_;
   std::optional<double> last_time_s_;
   std::optional<Fix> last_fix_;
@@ -126,6 +163,15 @@ class Pipeline {
   std::vector<RateVector> rates_;
   std::vector<RangeObservation> observations_;
   std::vector<ObservedRange> observed_;
+  // Scan levels waiting for the next epoch, one per (AP, band family), and the last-seen time of
+  // each BSSID's level already taken.
+  struct PendingLevel {
+    RssiLevel level;
+    double seen_s = 0.0;
+    MacAddress bssid;  // one of the levels' BSSIDs
+  };
+  std::vector<PendingLevel> pending_levels_;
+  std::unordered_map<MacAddress, double, MacHash> level_seen_s_;
   std::deque<std::pair<double, Eigen::Vector2d>> track_;  // recent (t, estimate) for the speed
   MultilaterationOptions multilateration_;
 };

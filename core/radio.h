@@ -48,6 +48,9 @@ class Radio {
   virtual std::vector<RadioEvent> Poll(double now_s) = 0;
   // True once a recording has nothing more to give.
   virtual bool Finished() const = 0;
+  // True once a recording has no scan left to give: a host that does not range (RSSI only) is
+  // then done.
+  virtual bool ScansExhausted() const { return false; }
 
  protected:
   Radio() = default;

@@ -49,6 +49,10 @@ struct ScanBss {
 struct ScanEvent {
   double t_s = 0.0;
   std::vector<ScanBss> bss;
+  // When each BSS was last heard (same clock as t_s), parallel to `bss`, where the radio knows it
+  // (nl80211: the BSS's last-seen time); empty: every BSS was heard at t_s. An entry whose time is
+  // not newer than the last one used for its BSSID is a cached level and is not used again.
+  std::vector<double> seen_s;
 };
 
 struct RangeEvent {

@@ -29,6 +29,7 @@ class RecordingRadio final : public DeviceRadio {
   std::optional<double> NextEventTime() const override { return inner_.NextEventTime(); }
   std::vector<RadioEvent> Poll(double now_s) override;
   bool Finished() const override { return inner_.Finished(); }
+  bool ScansExhausted() const override { return inner_.ScansExhausted(); }
 
   std::vector<int> Fds() const override { return device_ ? device_->Fds() : std::vector<int>{}; }
   void OnReadable(int fd, double now_s) override {

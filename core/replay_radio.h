@@ -26,6 +26,7 @@ class ReplayRadio final : public Radio {
   std::optional<double> NextEventTime() const override;
   std::vector<RadioEvent> Poll(double now_s) override;
   bool Finished() const override;
+  bool ScansExhausted() const override { return next_scan_ >= replay_.scans.size(); }
 
   const Replay& replay() const { return replay_; }
 

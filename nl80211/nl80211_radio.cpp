@@ -614,6 +614,10 @@ void Nl80211Radio::FinishScan(double now_s) {
     if (bss.seen_ms_ago && *bss.seen_ms_ago > window_ms) continue;
     event.bss.push_back(bss.bss);
     bss_[bss.bss.bssid] = bss;
+    // When its level was measured (CLOCK_BOOTTIME, our clock): a cached level is not news.
+    event.seen_s.push_back(bss.last_seen_boottime_ns ? *bss.last_seen_boottime_ns / 1e9
+                           : bss.seen_ms_ago         ? now_s - *bss.seen_ms_ago / 1000.0
+                                                     : now_s);
   }
   ++counters_.scans;
   scan_.reset();

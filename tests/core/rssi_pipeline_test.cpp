@@ -1,0 +1,167 @@
+// The pipeline with scan levels: RSSI only (no FTM), staleness, the nearest-AP baseline.
+#include <gtest/gtest.h>
+
+#include "core/locator.h"
+#include "core/pipeline.h"
+#include "core/replay_radio.h"
+#include "tests/core/test_sites.h"
+
+namespace rttloc::core {
+namespace {
+
+using testing::Mac;
+using testing::MakeAp;
+
+// A 30 x 30 m floor with nine APs at 3 m on a 3 x 3 lattice.
+Site NineAps() {
+  Site site = testing::OpenSite(30, 30);
+  for (int i = 0; i < 9; ++i) {
+    char bssid[32];
+    std::snprintf(bssid, sizeof bssid, "aa:00:00:00:00:%02x", i + 1);
+    site.aps.push_back(
+        MakeAp("ap" + std::to_string(i), 3.0 + 12.0 * (i % 3), 3.0 + 12.0 * (i / 3), 3.0, {bssid}));
+  }
+  return site;
+}
+
+// RSSI only, the prior P0 (5 GHz) used as it is and taken as exact.
+PipelineOptions RssiOnly() {
+  PipelineOptions options;
+  options.ftm_enabled = false;
+  options.rssi.calibration.enabled = false;
+  options.rssi.calibration.prior_sd_db = 0.0;
+  return options;
+}
+
+// A scan at `t_s` from `device` whose levels are the model's means (P0 as the options say).
+ScanEvent ScanFrom(const Site& site, const Eigen::Vector3d& device, double t_s,
+                   const RssiModelParams& model) {
+  ScanEvent scan;
+  scan.t_s = t_s;
+  for (const SiteAp& ap : site.aps) {
+    ScanBss bss;
+    bss.bssid = ap.bssids[0];
+    bss.freq_mhz = 5180;
+    bss.signal_dbm = RssiMeanDbm(model.p0_5g_dbm, model.exponent, (ap.position - device).norm());
+    scan.bss.push_back(bss);
+  }
+  return scan;
+}
+
+TEST(RssiPipelineTest, ScansAloneGiveFixesNearTheDevice) {
+  const Site site = NineAps();
+  const PipelineOptions options = RssiOnly();
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  const Eigen::Vector3d device(8.0, 20.0, 1.2);
+  std::optional<Fix> fix;
+  for (int k = 0; k < 10; ++k)
+    fix = (*pipeline)->OnScan(ScanFrom(site, device, 3.0 * k, options.rssi.model));
+  ASSERT_TRUE(fix.has_value());
+  EXPECT_DOUBLE_EQ(fix->t_s, 27.0);
+  EXPECT_LT((fix->position_m - device.head<2>()).norm(), 2.0);
+  EXPECT_EQ((*pipeline)->counters().rssi_used, 90u);
+  // No ranging is asked for.
+  EXPECT_TRUE((*pipeline)->NextRequest(30.0, RadioCapabilities{}).targets.empty());
+}
+
+TEST(RssiPipelineTest, WithFtmScansWaitForTheNextEpoch) {
+  const Site site = NineAps();
+  PipelineOptions options = RssiOnly();
+  options.ftm_enabled = true;
+  options.rssi.use = RssiUse::kAll;
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value());
+  EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, {8, 20, 1.2}, 0.0, options.rssi.model)));
+  RangeEvent empty;
+  empty.t_s = 0.25;
+  const auto fix = (*pipeline)->OnRange(empty);
+  ASSERT_TRUE(fix.has_value());  // from the scan's levels alone
+  EXPECT_EQ((*pipeline)->counters().rssi_used, 9u);
+  empty.t_s = 0.5;
+  EXPECT_FALSE((*pipeline)->OnRange(empty).has_value());  // each level is used once
+  EXPECT_EQ((*pipeline)->counters().rssi_used, 9u);
+}
+
+TEST(RssiPipelineTest, StaleAndRepeatedLevelsAreNotUsed) {
+  const Site site = NineAps();
+  const PipelineOptions options = RssiOnly();
+  auto pipeline = Pipeline::Create(site, options);
+  ScanEvent scan = ScanFrom(site, {8, 20, 1.2}, 10.0, options.rssi.model);
+  scan.seen_s.assign(scan.bss.size(), 9.0);
+  scan.seen_s[0] = 1.0;  // heard 9 s ago: older than MaxAgeSec (5 s)
+  ASSERT_TRUE((*pipeline)->OnScan(scan).has_value());
+  EXPECT_EQ((*pipeline)->counters().rssi_used, 8u);
+  EXPECT_EQ((*pipeline)->counters().rssi_stale, 1u);
+  // The next scan reports the same cached entries (same last-seen time) and one fresh one.
+  scan.t_s = 13.0;
+  scan.seen_s.assign(scan.bss.size(), 9.0);
+  scan.seen_s[0] = 1.0;
+  scan.seen_s[4] = 12.5;
+  ASSERT_TRUE((*pipeline)->OnScan(scan).has_value());
+  EXPECT_EQ((*pipeline)->counters().rssi_used, 9u);
+  EXPECT_EQ((*pipeline)->counters().rssi_stale, 9u);
+}
+
+TEST(RssiPipelineTest, BssidsOfOneRadioGiveOneLevel) {
+  Site site = NineAps();
+  site.aps[0].bssids.push_back(Mac("aa:00:00:00:01:01"));
+  const PipelineOptions options = RssiOnly();
+  auto pipeline = Pipeline::Create(site, options);
+  ScanEvent scan = ScanFrom(site, {8, 20, 1.2}, 0.0, options.rssi.model);
+  ScanBss twin = scan.bss[0];
+  twin.bssid = site.aps[0].bssids[1];
+  scan.bss.push_back(twin);
+  ASSERT_TRUE((*pipeline)->OnScan(scan).has_value());
+  EXPECT_EQ((*pipeline)->counters().rssi_used, 9u);
+}
+
+TEST(RssiPipelineTest, NearestIsTheLoudestRecentAp) {
+  const Site site = NineAps();
+  PipelineOptions options = RssiOnly();
+  options.method = PositionMethod::kNearest;
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value());
+  const auto fix = (*pipeline)->OnScan(ScanFrom(site, {26, 13, 1.2}, 0.0, options.rssi.model));
+  ASSERT_TRUE(fix.has_value());
+  EXPECT_EQ(fix->position_m, Eigen::Vector2d(27.0, 15.0));                 // ap5
+  EXPECT_DOUBLE_EQ(fix->accuracy_m, 6.0);                                  // half the AP spacing
+  EXPECT_FALSE((*pipeline)->OnScan(ScanEvent{20.0, {}, {}}).has_value());  // all too old
+}
+
+TEST(RssiPipelineTest, OptionsWithoutFtmNeedAScanMethod) {
+  PipelineOptions options = RssiOnly();
+  options.method = PositionMethod::kWls;
+  EXPECT_FALSE(options.Validate().has_value());
+  options.method = PositionMethod::kGrid;
+  options.rssi.use = RssiUse::kOff;
+  EXPECT_FALSE(options.Validate().has_value());
+  options.rssi.use = RssiUse::kUnanswered;
+  EXPECT_TRUE(options.Validate().has_value());
+}
+
+TEST(RssiPipelineTest, LocatorRunsAScanOnlyReplayToItsEnd) {
+  const Site site = NineAps();
+  const PipelineOptions options = RssiOnly();
+  Replay replay;
+  for (int k = 0; k < 5; ++k) {
+    replay.scans.push_back(ScanFrom(site, {8, 20, 1.2}, 3.0 * k, options.rssi.model));
+  }
+  RangeEvent unused;  // a recorded range the RSSI-only host never asks for
+  unused.t_s = 1.0;
+  replay.ranges.push_back(unused);
+  auto pipeline = Pipeline::Create(site, options);
+  ReplayRadio radio(std::move(replay));
+  Locator locator(**pipeline, radio, LocatorOptions{});
+  size_t fixes = 0;
+  for (int guard = 0; guard < 1000; ++guard) {
+    const auto wakeup = locator.NextWakeup();
+    if (!wakeup) break;
+    fixes += locator.Advance(*wakeup).fixes.size();
+  }
+  EXPECT_FALSE(locator.NextWakeup().has_value());
+  EXPECT_EQ(fixes, 5u);
+}
+
+}  // namespace
+}  // namespace rttloc::core
