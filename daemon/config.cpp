@@ -169,6 +169,60 @@ void AddDaemonKeys(std::vector<Key>& k) {
                            [d](Config& c) -> uint32_t& { return d(c).max_posterior_cells; }));
 }
 
+// [Rssi]: scan levels as range evidence (core/rssi_model.h, core/rssi_calibration.h).
+void AddRssiKeys(std::vector<Key>& k) {
+  using core::RssiOptions;
+  auto r = [](Config& c) -> RssiOptions& { return c.pipeline.rssi; };
+  k.push_back(Key{"Rssi", "Use",
+                  [r](Config& c, std::string_view text) -> Result<void> {
+                    RTTLOC_ASSIGN_OR_RETURN(r(c).use, core::ParseRssiUse(text));
+                    return core::Ok();
+                  },
+                  [r](const Config& c) {
+                    return std::string(core::RssiUseName(r(const_cast<Config&>(c)).use));
+                  }});
+  k.push_back(DoubleKey("Rssi", "MaxAgeSec", 0.01, 3600.0,
+                        [r](Config& c) -> double& { return r(c).max_age_s; }));
+  k.push_back(DoubleKey("Rssi", "AnsweredWithinSec", 0.0, 3600.0,
+                        [r](Config& c) -> double& { return r(c).answered_within_s; }));
+  k.push_back(DoubleKey("Rssi", "LevelAt1m2g4Dbm", -120.0, 40.0,
+                        [r](Config& c) -> double& { return r(c).model.p0_2g4_dbm; }));
+  k.push_back(DoubleKey("Rssi", "LevelAt1m5gDbm", -120.0, 40.0,
+                        [r](Config& c) -> double& { return r(c).model.p0_5g_dbm; }));
+  k.push_back(DoubleKey("Rssi", "LevelAt1m6gDbm", -120.0, 40.0,
+                        [r](Config& c) -> double& { return r(c).model.p0_6g_dbm; }));
+  k.push_back(DoubleKey("Rssi", "PathLossExponent", 1.0, 8.0,
+                        [r](Config& c) -> double& { return r(c).model.exponent; }));
+  k.push_back(DoubleKey("Rssi", "ShadowingDb", 0.5, 30.0,
+                        [r](Config& c) -> double& { return r(c).model.shadow_sd_db; }));
+  k.push_back(DoubleKey("Rssi", "OutlierWeight", 0.0, 0.99,
+                        [r](Config& c) -> double& { return r(c).model.outlier_weight; }));
+  k.push_back(DoubleKey("Rssi", "OutlierSpanDb", 1.0, 1000.0,
+                        [r](Config& c) -> double& { return r(c).model.outlier_span_db; }));
+  k.push_back(
+      YesNoKey("Rssi", "Learn", [r](Config& c) -> bool& { return r(c).calibration.enabled; }));
+  k.push_back(DoubleKey("Rssi", "PriorSdDb", 0.0, 100.0,
+                        [r](Config& c) -> double& { return r(c).calibration.prior_sd_db; }));
+  k.push_back(IntegerKey<size_t>("Rssi", "InitLevels", 5, 100'000, [r](Config& c) -> size_t& {
+    return r(c).calibration.init_samples;
+  }));
+  k.push_back(DoubleKey("Rssi", "LearnMaxFixAccuracyMeters", 0.1, 1000.0,
+                        [r](Config& c) -> double& { return r(c).calibration.max_fix_accuracy_m; }));
+  k.push_back(DoubleKey("Rssi", "LearnMaxFixAgeSec", 0.01, 3600.0,
+                        [r](Config& c) -> double& { return r(c).calibration.max_fix_age_s; }));
+  k.push_back(IntegerKey<size_t>("Rssi", "RefitEveryLevels", 5, 100'000, [r](Config& c) -> size_t& {
+    return r(c).calibration.refit_every;
+  }));
+  k.push_back(IntegerKey<size_t>("Rssi", "WindowLevels", 5, 10'000'000,
+                                 [r](Config& c) -> size_t& { return r(c).calibration.window; }));
+  k.push_back(DoubleKey("Rssi", "MaxStepDb", 0.01, 100.0,
+                        [r](Config& c) -> double& { return r(c).calibration.max_step_db; }));
+  k.push_back(DoubleKey("Rssi", "ApPriorSdDb", 0.01, 100.0,
+                        [r](Config& c) -> double& { return r(c).calibration.ap_prior_sd_db; }));
+  k.push_back(DoubleKey("Rssi", "MinSdDb", 0.0, 100.0,
+                        [r](Config& c) -> double& { return r(c).calibration.min_sd_db; }));
+}
+
 const std::vector<Key>& Keys() {
   static const std::vector<Key> keys = [] {
     using core::EstimatePoint;
@@ -186,6 +240,8 @@ const std::vector<Key>& Keys() {
     }));
     k.push_back(IntegerKey<int>("Ranging", "BurstSize", 1, 31,
                                 [](Config& c) -> int& { return c.pipeline.burst_size; }));
+    k.push_back(
+        YesNoKey("Ranging", "Ftm", [](Config& c) -> bool& { return c.pipeline.ftm_enabled; }));
     k.push_back(DoubleKey("Scan", "IntervalSec", 0.5, 3600.0,
                           [](Config& c) -> double& { return c.locator.scan_interval_s; }));
     k.push_back(Key{"Selection", "Strategy",
@@ -279,6 +335,7 @@ const std::vector<Key>& Keys() {
                       return std::string(c.pipeline.point == EstimatePoint::kMean ? "mean"
                                                                                   : "mode");
                     }});
+    AddRssiKeys(k);
     AddDaemonKeys(k);
     return k;
   }();

@@ -341,7 +341,10 @@ sd::ManagerInfo Daemon::ManagerState(double host_now_s) const {
   info.georeferenced = e.pipeline->site().georef.has_value();
   if (const core::DeviceRadio* device = e.backend->device()) {
     const core::RadioHealth health = device->Health();
-    if (health.availability != core::RadioAvailability::kAvailable) {
+    // Without FTM ([Ranging] Ftm=no) a NIC that cannot range still positions from its scans.
+    const bool scans_suffice = !e.pipeline->options().ftm_enabled &&
+                               health.availability == core::RadioAvailability::kUnsupported;
+    if (health.availability != core::RadioAvailability::kAvailable && !scans_suffice) {
       info.state =
           health.availability == core::RadioAvailability::kNoDevice ? "no-device" : "unsupported";
       info.state_reason = health.reason;

@@ -21,6 +21,8 @@ struct EvaluateArgs {
   std::vector<std::string> replays;
   std::string config;
   std::string method = "grid";
+  bool no_ftm = false;
+  std::string rssi;  // empty: the configuration's
   bool json = false;
   std::string trace;
 };
@@ -51,6 +53,12 @@ int Run(const EvaluateArgs& args) {
     return 1;
   }
   config.pipeline.method = *method;
+  if (args.no_ftm) config.pipeline.ftm_enabled = false;
+  if (!args.rssi.empty()) config.pipeline.rssi.use = *core::ParseRssiUse(args.rssi);
+  if (auto valid = config.pipeline.Validate(); !valid) {
+    std::fprintf(stderr, "rttloc evaluate: %s\n", valid.error().message.c_str());
+    return 1;
+  }
   auto site = core::LoadSite(args.site);
   if (!site) {
     std::fprintf(stderr, "rttloc evaluate: %s\n", site.error().ToString().c_str());
@@ -112,6 +120,17 @@ int Run(const EvaluateArgs& args) {
                          {"mismatch", offset.mismatch}});
     }
     item["offsets"] = offsets;
+    nlohmann::json p0s = nlohmann::json::array();
+    for (const core::LearnedP0& p0 : (*session)->pipeline().RssiP0s()) {
+      p0s.push_back({{"ap", p0.ap_index < 0 ? std::string("*")
+                                            : (*session)->pipeline().site().aps[p0.ap_index].id},
+                     {"band", std::string(core::BandFamilyName(p0.family))},
+                     {"p0_dbm", p0.p0_dbm},
+                     {"sd_db", p0.sd_db},
+                     {"n", p0.n}});
+    }
+    item["rssi_p0"] = p0s;
+    item["rssi_used"] = (*session)->pipeline().counters().rssi_used;
     per_replay.push_back(item);
     if (!args.json) {
       const std::string name = std::filesystem::path(path).filename().string();
@@ -139,6 +158,8 @@ int Run(const EvaluateArgs& args) {
   if (args.json) {
     nlohmann::json out = core::EvaluationJson(total, total_updates);
     out["method"] = args.method;
+    out["ftm"] = config.pipeline.ftm_enabled;
+    out["rssi"] = std::string(core::RssiUseName(config.pipeline.rssi.use));
     out["replays"] = per_replay;
     out["offsets"] = offsets;
     std::printf("%s\n", out.dump(1).c_str());
@@ -159,8 +180,15 @@ void RegisterEvaluate(CLI::App& app) {
       ->required()
       ->expected(1, -1);
   command->add_option("--config", args->config, "rttlocd.conf to take the engine settings from");
-  command->add_option("--method", args->method, "grid (the Bayesian grid), wls or ls (baselines)")
-      ->check(CLI::IsMember({"grid", "wls", "ls"}));
+  command
+      ->add_option("--method", args->method,
+                   "grid (the Bayesian grid), wls or ls (range baselines), nearest (the AP heard "
+                   "loudest)")
+      ->check(CLI::IsMember({"grid", "wls", "ls", "nearest"}));
+  command->add_flag("--no-ftm", args->no_ftm,
+                    "no ranging: position from scan levels alone (as [Ranging] Ftm=no)");
+  command->add_option("--rssi", args->rssi, "which APs' scan levels the grid uses (as [Rssi] Use)")
+      ->check(CLI::IsMember({"off", "unanswered", "all"}));
   command->add_flag("--json", args->json, "print one JSON object instead of a table");
   command->add_option("--trace", args->trace, "write every fix as a JSON line to this file");
   command->callback([args]() { CommandStatus() = Run(*args); });
