@@ -89,6 +89,16 @@ std::string ChildName(const char* path, const char* prefix) {
   return name;
 }
 
+// An "as" value.
+int AppendStrings(sd_bus_message* m, const std::vector<std::string>& items) {
+  int r = sd_bus_message_open_container(m, 'a', "s");
+  if (r < 0) return r;
+  for (const std::string& item : items) {
+    if ((r = sd_bus_message_append(m, "s", item.c_str())) < 0) return r;
+  }
+  return sd_bus_message_close_container(m);
+}
+
 // A NULL-terminated, malloc'd string vector, as node enumerators return (sd-bus frees it).
 char** MakeStrv(const std::vector<std::string>& items) {
   char** strv = static_cast<char**>(std::calloc(items.size() + 1, sizeof(char*)));
@@ -195,14 +205,8 @@ struct LocatorService::Access {
         return sd_bus_message_append(reply, "b", static_cast<int>(d.ftm_initiator));
       }
       if (name == "MaxPeers") return sd_bus_message_append(reply, "u", d.max_peers);
-      if (name == "Bandwidths") {
-        int r = sd_bus_message_open_container(reply, 'a', "s");
-        if (r < 0) return r;
-        for (const std::string& bw : d.bandwidths) {
-          if ((r = sd_bus_message_append(reply, "s", bw.c_str())) < 0) return r;
-        }
-        return sd_bus_message_close_container(reply);
-      }
+      if (name == "Bandwidths") return AppendStrings(reply, d.bandwidths);
+      if (name == "RangingModes") return AppendStrings(reply, d.ranging_modes);
       if (name == "State") {
         return sd_bus_message_append(reply, "s", std::string(DeviceStateName(d.state)).c_str());
       }
@@ -389,6 +393,7 @@ const sd_bus_vtable kDeviceVtable[] = {
     SD_BUS_PROPERTY("FtmInitiator", "b", A::DeviceProperty, 0, kEmits),
     SD_BUS_PROPERTY("MaxPeers", "u", A::DeviceProperty, 0, kEmits),
     SD_BUS_PROPERTY("Bandwidths", "as", A::DeviceProperty, 0, kEmits),
+    SD_BUS_PROPERTY("RangingModes", "as", A::DeviceProperty, 0, kEmits),
     SD_BUS_PROPERTY("State", "s", A::DeviceProperty, 0, kEmits),
     SD_BUS_VTABLE_END,
 };
@@ -577,6 +582,7 @@ void LocatorService::SetDevices(std::vector<core::DeviceInfo> devices) {
     AddIfChanged(changed, "FtmInitiator", old.ftm_initiator, device.ftm_initiator);
     AddIfChanged(changed, "MaxPeers", old.max_peers, device.max_peers);
     AddIfChanged(changed, "Bandwidths", old.bandwidths, device.bandwidths);
+    AddIfChanged(changed, "RangingModes", old.ranging_modes, device.ranging_modes);
     AddIfChanged(changed, "State", old.state, device.state);
     old = std::move(device);
     if (changed.empty()) {

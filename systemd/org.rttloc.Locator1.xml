@@ -55,6 +55,7 @@
     <property name="FtmInitiator" type="b" access="read"/>
     <property name="MaxPeers" type="u" access="read"/>
     <property name="Bandwidths" type="as" access="read"/>
+    <property name="RangingModes" type="as" access="read"/>
     <property name="State" type="s" access="read"/>
   </interface>
   <interface name="org.rttloc.Locator1.AccessPoint">

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <map>
+#include <optional>
 #include <regex>
 #include <set>
 #include <stdexcept>
@@ -148,6 +149,23 @@ class LocatorServiceTest : public ::testing::Test {
       EXPECT_GE(sd_bus_message_read(r.reply.get(), "v", "s", &value), 0);
     }
     return value;
+  }
+
+  // An "as" property; nullopt when the call fails.
+  std::optional<std::vector<std::string>> GetStrings(const std::string& path, const char* interface,
+                                                     const char* name) {
+    CallResult r = GetProperty(path, interface, name);
+    if (!r.reply) return std::nullopt;
+    if (sd_bus_message_enter_container(r.reply.get(), 'v', "as") < 0) return std::nullopt;
+    char** strv = nullptr;
+    if (sd_bus_message_read_strv(r.reply.get(), &strv) < 0) return std::nullopt;
+    std::vector<std::string> out;
+    for (char** s = strv; s && *s; ++s) {
+      out.push_back(*s);
+      free(*s);
+    }
+    free(strv);
+    return out;
   }
 
   // Signals the client receives, in order: "member path [names...]".
@@ -441,6 +459,31 @@ TEST_F(LocatorServiceTest, DevicesAreObjectsByIfindex) {
   free(strv);
   EXPECT_EQ(got, (std::vector<std::string>{"20", "40", "80"}));
   EXPECT_FALSE(GetProperty(DevicePath(4), kDeviceInterface, "Name").reply);
+}
+
+TEST_F(LocatorServiceTest, DeviceRangingModesAreTheDevicesAndChangeWithIt) {
+  core::DeviceInfo device;
+  device.ifindex = 3;
+  device.ftm_initiator = true;
+  device.ranging_modes = {"two_sided"};
+  service_->SetDevices({device});
+  Pump();
+  EXPECT_EQ(GetStrings(DevicePath(3), kDeviceInterface, "RangingModes"),
+            (std::vector<std::string>{"two_sided"}));
+  Watch("org.freedesktop.DBus.Properties", "PropertiesChanged");
+  device.ranging_modes = {"two_sided", "one_sided"};  // a driver that offers one-sided RTT
+  service_->SetDevices({device});
+  Pump();
+  EXPECT_EQ(signals_, (std::vector<std::string>{"PropertiesChanged " + DevicePath(3) + " " +
+                                                kDeviceInterface + " RangingModes"}));
+  EXPECT_EQ(GetStrings(DevicePath(3), kDeviceInterface, "RangingModes"),
+            (std::vector<std::string>{"two_sided", "one_sided"}));
+  device.ranging_modes.clear();  // no FTM initiator: an empty list, not a missing property
+  device.ftm_initiator = false;
+  service_->SetDevices({device});
+  Pump();
+  EXPECT_EQ(GetStrings(DevicePath(3), kDeviceInterface, "RangingModes"),
+            std::vector<std::string>{});
 }
 
 TEST_F(LocatorServiceTest, GetPosteriorPassesTheCellLimitAndMapsErrors) {
