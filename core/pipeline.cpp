@@ -135,7 +135,9 @@ std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
     sum.seen_s = std::max(sum.seen_s, seen_s);
     if (sum.count++ == 0) sum.bssid = bss.bssid;
   }
-  for (const auto& [key, sum] : sums) {
+  for (const auto& entry : sums) {
+    const std::pair<int, BandFamily>& key = entry.first;  // clang 14: no binding in a lambda
+    const Sum& sum = entry.second;
     const RssiLevel level{key.first, key.second, sum.level_dbm / sum.count};
     std::erase_if(pending_levels_, [&](const PendingLevel& pending) {
       return pending.level.ap_index == key.first && pending.level.family == key.second;
