@@ -570,6 +570,7 @@ void Nl80211Radio::OnScanTriggered(int error, const std::string& extack, double 
     return;
   }
   last_error_ = KernelError("TRIGGER_SCAN", error, extack);
+  last_refusal_errno_ = -error;
   scan_.reset();
   scan_active_ = false;
   Pump(now_s);
@@ -698,6 +699,7 @@ void Nl80211Radio::HandleSessionFrame(const NetlinkFrame& frame, double now_s) {
     ++counters_.start_errors;
     const std::string reason = KernelError("PEER_MEASUREMENT_START", error, frame.extack_msg);
     last_error_ = reason;
+    last_refusal_errno_ = -error;
     if (IsDeviceGone(error)) {
       const std::string name = iface_ ? iface_->name : "the interface";
       LoseDevice(error == -ENETDOWN ? name + " is down (ENETDOWN)" : name + " went away (ENODEV)",

@@ -76,6 +76,10 @@ class Nl80211Radio final : public core::DeviceRadio {
   const std::optional<InterfaceInfo>& Interface() const { return iface_; }
   std::optional<FtmCapabilities> FtmCaps() const;
   const std::string& LastError() const { return last_error_; }
+  // The errno of the last TRIGGER_SCAN or PEER_MEASUREMENT_START the kernel refused (0: none
+  // yet); EPERM means the process lacks CAP_NET_ADMIN.
+  int LastRefusalErrno() const { return last_refusal_errno_; }
+  bool ScanPending() const { return scan_.has_value(); }  // StartScan's work is not done yet
   const Nl80211Counters& counters() const { return counters_; }
   const BssLookup& Bss() const { return bss_; }
   // The raw request of the next ranging batch is built from this; tools may bypass the planner.
@@ -166,6 +170,7 @@ class Nl80211Radio final : public core::DeviceRadio {
   PeerBackoff backoff_;
   std::vector<core::RadioEvent> ready_;
   std::string last_error_;
+  int last_refusal_errno_ = 0;
   Nl80211Counters counters_;
 };
 

@@ -3,6 +3,7 @@
 #include <poll.h>
 #include <time.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 
@@ -47,14 +48,18 @@ bool WaitForDevice(Nl80211Radio& radio, double timeout_s) {
 
 core::Result<core::ScanEvent> ScanOnce(Nl80211Radio& radio, double timeout_s) {
   RTTLOC_RETURN_IF_ERROR(radio.StartScan(BoottimeSeconds()));
-  auto events = RunUntil(radio, timeout_s, [](const auto& seen) {
+  // Done at the results, or when the radio dropped the scan (the kernel refused TRIGGER_SCAN).
+  auto events = RunUntil(radio, timeout_s, [&](const auto& seen) {
     for (const auto& e : seen) {
       if (std::holds_alternative<core::ScanEvent>(e)) return true;
     }
-    return false;
+    return !radio.ScanPending();
   });
   for (auto& e : events) {
     if (auto* scan = std::get_if<core::ScanEvent>(&e)) return *scan;
+  }
+  if (!radio.ScanPending()) {
+    return MakeError(ErrorCode::kKernel, radio.LastError(), radio.LastRefusalErrno());
   }
   return MakeError(ErrorCode::kIo,
                    "no scan results within the timeout" +
@@ -155,43 +160,69 @@ std::string FormatDevice(const Nl80211Radio& radio) {
   return out;
 }
 
+namespace {
+int NeedsAdmin(const Nl80211Radio& radio, FILE* err) {
+  std::fprintf(err,
+               "rttlocctl range: needs CAP_NET_ADMIN (run as root): the kernel refused with "
+               "EPERM (%s)\n",
+               radio.LastError().c_str());
+  return kRangeExitNeedsAdmin;
+}
+}  // namespace
+
 int RangeCommand(const std::string& interface, const std::vector<std::string>& bssids,
                  int burst_size, FILE* out, FILE* err) {
+  return RangeCommand(MakeNetlinkChannelFactory(), interface, bssids, burst_size, out, err);
+}
+
+int RangeCommand(std::unique_ptr<ChannelFactory> factory, const std::string& interface,
+                 const std::vector<std::string>& bssids, int burst_size, FILE* out, FILE* err) {
   core::RangeRequest request;
   request.burst_size = burst_size;
   for (const std::string& text : bssids) {
     auto mac = core::ParseMac(text);
     if (!mac) {
       std::fprintf(err, "rttlocctl: %s\n", mac.error().message.c_str());
-      return 2;
+      return kRangeExitBadBssid;
     }
     request.targets.push_back({*mac, 0, 20, core::RangingMode::kTwoSided});
   }
   Nl80211Options options;
   options.interface = interface;
-  Nl80211Radio radio(MakeNetlinkChannelFactory(), options, BoottimeSeconds());
+  Nl80211Radio radio(std::move(factory), options, BoottimeSeconds());
   if (!WaitForDevice(radio, 5.0)) {
     std::fprintf(err, "rttlocctl: %s\n", radio.Health().reason.c_str());
-    return 1;
+    return kRangeExitNoRequest;
   }
   const core::RadioHealth health = radio.Health();
   if (health.availability != core::RadioAvailability::kAvailable) {
     std::fprintf(err, "rttlocctl: %s\n", health.reason.c_str());
-    return 1;
+    return kRangeExitNoRequest;
   }
   // The scan gives each AP's channel (width and centre frequency for ranging above 20 MHz).
   if (auto scan = ScanOnce(radio, 20.0); !scan) {
+    // TRIGGER_SCAN and PEER_MEASUREMENT_START need the same capability: no point ranging.
+    if (scan.error().sys_errno == EPERM) return NeedsAdmin(radio, err);
     std::fprintf(err, "rttlocctl: scan: %s (ranging at 20 MHz on the frequencies given)\n",
                  scan.error().message.c_str());
   }
   auto range = RangeOnce(radio, request, 30.0);
   if (!range) {
     std::fprintf(err, "rttlocctl: %s\n", range.error().message.c_str());
-    return 1;
+    return kRangeExitNoRequest;
   }
+  size_t measured = 0;
+  for (const core::RangeResult& r : range->results) {
+    if (r.status == core::RangeStatus::kSuccess) ++measured;
+  }
+  if (measured == 0 && radio.LastRefusalErrno() == EPERM) return NeedsAdmin(radio, err);
   std::fprintf(out, "Peer measurements on %s:\n%s", radio.Interface()->name.c_str(),
                FormatRangeEvent(*range).c_str());
-  return 0;
+  if (measured == 0) {
+    std::fprintf(err, "rttlocctl range: no peer was measured (%zu asked)\n", range->results.size());
+    return kRangeExitAllFailed;
+  }
+  return kRangeExitMeasured;
 }
 
 }  // namespace rttloc::nl80211

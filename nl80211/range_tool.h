@@ -5,6 +5,7 @@
 #define RTTLOC_NL80211_RANGE_TOOL_H_
 
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -35,12 +36,23 @@ core::Result<core::RangeEvent> RawRangeOnce(Nl80211Radio& radio, const PmsrStart
 std::string FormatRangeEvent(const core::RangeEvent& event);
 std::string FormatDevice(const Nl80211Radio& radio);
 
+// `rttlocctl range`'s exit codes (docs/daemon.md).
+enum RangeExit : int {
+  kRangeExitMeasured = 0,    // at least one peer was measured
+  kRangeExitNoRequest = 1,   // no device, no initiator, or no answer to the request
+  kRangeExitBadBssid = 2,    // an argument is not a BSSID
+  kRangeExitAllFailed = 3,   // results came, none a success (failed or no response)
+  kRangeExitNeedsAdmin = 4,  // the kernel refused with EPERM: no CAP_NET_ADMIN
+};
+
 // `rttlocctl range [--interface IF] BSSID...`: opens the interface itself (CAP_NET_ADMIN, like
 // `iw ... measurement ftm_request`), scans so the channels are known, ranges once and prints the
-// results to `out`; errors go to `err`. Returns the exit code: 0 with results (whatever their
-// status), 1 when no request could be made, 2 for a bad BSSID.
+// results to `out`; errors go to `err`, one line each. Returns a RangeExit.
 int RangeCommand(const std::string& interface, const std::vector<std::string>& bssids,
                  int burst_size, FILE* out, FILE* err);
+// The same over any transport (the fake kernel in tests).
+int RangeCommand(std::unique_ptr<ChannelFactory> factory, const std::string& interface,
+                 const std::vector<std::string>& bssids, int burst_size, FILE* out, FILE* err);
 
 }  // namespace rttloc::nl80211
 

@@ -61,6 +61,7 @@ rttloc_test(nl80211_attr_test nl80211/attr_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_codec_test nl80211/codec_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_planner_test nl80211/ftm_planner_test.cpp LIBS rttloc::nl80211)
 rttloc_test(nl80211_radio_test nl80211/nl80211_radio_test.cpp LIBS rttloc::nl80211)
+rttloc_test(nl80211_range_tool_test nl80211/range_tool_test.cpp LIBS rttloc::nl80211)
 add_subdirectory(kernel)  # nl80211-owned: the real-kernel test's guest programs
 
 # core/ must stay pure: no libnl, sd-bus or inih include may appear in it.

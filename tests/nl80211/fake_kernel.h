@@ -99,6 +99,10 @@ class FakeKernel {
   std::deque<int> start_errors;  // PEER_MEASUREMENT_START answers in order (then 0)
   std::string start_extack;
   bool up = true;  // false: NEED_WDEV_UP commands get -ENETDOWN
+  // Not 0: an accepted TRIGGER_SCAN is followed by NEW_SCAN_RESULTS for this ifindex.
+  uint32_t finish_scans_on = 0;
+  // Called after an accepted PEER_MEASUREMENT_START's ACK, with its cookie (to answer it).
+  std::function<void(FakeKernel&, uint64_t cookie)> on_start;
   uint64_t next_cookie = 1;
 
   // What happened.
@@ -163,6 +167,7 @@ class FakeKernel {
           channel->Deliver(ErrorFrame(seq, trigger_error));
         } else {
           channel->Deliver(AckFrame(seq));
+          if (finish_scans_on) FinishScan(finish_scans_on);
         }
         break;
       case NL80211_CMD_PEER_MEASUREMENT_START: {
@@ -176,7 +181,9 @@ class FakeKernel {
         if (error) {
           channel->Deliver(ErrorFrame(seq, error, start_extack));
         } else {
-          channel->Deliver(AckFrame(seq, next_cookie++));
+          const uint64_t cookie = next_cookie++;
+          channel->Deliver(AckFrame(seq, cookie));
+          if (on_start) on_start(*this, cookie);
         }
         break;
       }
