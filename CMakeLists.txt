@@ -52,6 +52,7 @@ add_library(rttloc_core STATIC
   core/multilateration.cpp
   core/nelder_mead.cpp
   core/observation_model.cpp
+  core/offset_state.cpp
   core/offsets.cpp
   core/pipeline.cpp
   core/ranging.cpp

@@ -47,6 +47,7 @@ rttloc_test(self_calibration_test core/self_calibration_test.cpp LIBS rttloc::co
 rttloc_test(rssi_model_test core/rssi_model_test.cpp LIBS rttloc::core)
 rttloc_test(rssi_calibration_test core/rssi_calibration_test.cpp LIBS rttloc::core)
 rttloc_test(rssi_pipeline_test core/rssi_pipeline_test.cpp LIBS rttloc::core)
+rttloc_test(offset_state_test core/offset_state_test.cpp LIBS rttloc::core)
 rttloc_test(replay_regression_test core/replay_regression_test.cpp LIBS rttloc::core)
 rttloc_test(config_test daemon/config_test.cpp LIBS rttloc_config)
 

@@ -1,0 +1,170 @@
+#include "core/offset_state.h"
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "core/json_reader.h"
+
+namespace rttloc::core {
+namespace {
+
+constexpr std::string_view kFormat = "rttloc-offsets";
+
+std::string KeyText(const OffsetKey& key) {
+  return key.oui.ToString() + " " + std::string(SubBandName(key.band)) + " " +
+         std::string(RangingModeName(key.mode));
+}
+
+// nlohmann's "[json.exception.parse_error.101] parse error at line 1, column 2: what" -> "what".
+std::string ParseErrorDetail(const std::string& what) {
+  const size_t colon = what.find(": ");
+  return colon == std::string::npos ? what : what.substr(colon + 2);
+}
+
+Result<Json> ParseDocument(std::string_view text, const std::string& source) {
+  const size_t end = text.find_last_not_of(" \t\r\n");
+  if (end == std::string_view::npos) {
+    return MakeError(ErrorCode::kParse, source + ": empty file (a write that never completed?)");
+  }
+  try {
+    return Json::parse(text.begin(), text.end());
+  } catch (const Json::parse_error& e) {
+    // An error at the very end means the text stopped mid-object: a torn or truncated write.
+    if (e.byte >= end + 1) {
+      return MakeError(ErrorCode::kParse, source + ": truncated: the JSON ends after " +
+                                              std::to_string(end + 1) +
+                                              " bytes, in the middle of a value (a torn write?)");
+    }
+    return MakeError(ErrorCode::kParse, source + ": not JSON: " + ParseErrorDetail(e.what()));
+  } catch (const Json::exception& e) {
+    // Not only parse_error: a number too large for a double is out_of_range (406).
+    return MakeError(ErrorCode::kParse, source + ": not JSON: " + ParseErrorDetail(e.what()));
+  }
+}
+
+Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path) {
+  RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(value, path));
+  LearnedOffset offset;
+  RTTLOC_ASSIGN_OR_RETURN(std::string oui, reader.RequiredString("oui"));
+  auto parsed_oui = ParseOui(oui);
+  if (!parsed_oui) return JsonError(path + ".oui", parsed_oui.error().message);
+  offset.key.oui = *parsed_oui;
+  RTTLOC_ASSIGN_OR_RETURN(std::string band, reader.RequiredString("band"));
+  auto parsed_band = ParseSubBand(band);
+  if (!parsed_band) return JsonError(path + ".band", parsed_band.error().message);
+  offset.key.band = *parsed_band;
+  RTTLOC_ASSIGN_OR_RETURN(std::string mode, reader.RequiredString("mode"));
+  auto parsed_mode = ParseRangingMode(mode);
+  if (!parsed_mode) return JsonError(path + ".mode", parsed_mode.error().message);
+  offset.key.mode = *parsed_mode;
+
+  RTTLOC_ASSIGN_OR_RETURN(offset.offset_m, reader.RequiredNumber("offset_m"));
+  if (offset.key.mode == RangingMode::kOneSided) {
+    if (offset.offset_m < kStoredOneSidedMinM || offset.offset_m > kStoredOneSidedMaxM) {
+      return JsonError(path + ".offset_m", "one-sided offset " + std::to_string(offset.offset_m) +
+                                               " m is outside 0..3000 m");
+    }
+  } else if (std::fabs(offset.offset_m) > kStoredTwoSidedMaxAbsM) {
+    return JsonError(path + ".offset_m", "two-sided offset " + std::to_string(offset.offset_m) +
+                                             " m is outside -100..100 m");
+  }
+  RTTLOC_ASSIGN_OR_RETURN(offset.sd_m, reader.RequiredNumber("sd_m"));
+  if (offset.sd_m < 0.0 || offset.sd_m > kStoredMaxSdM) {
+    return JsonError(path + ".sd_m",
+                     "sd " + std::to_string(offset.sd_m) + " m is outside 0..1000 m");
+  }
+  RTTLOC_ASSIGN_OR_RETURN(int64_t n, reader.RequiredInt("n"));
+  if (n < 0) return JsonError(path + ".n", "want a count >= 0, got " + std::to_string(n));
+  offset.n = static_cast<size_t>(n);
+  RTTLOC_ASSIGN_OR_RETURN(std::string source, reader.RequiredString("source"));
+  auto parsed_source = ParseOffsetSource(source);
+  if (!parsed_source) return JsonError(path + ".source", parsed_source.error().message);
+  if (*parsed_source == OffsetSource::kSite || *parsed_source == OffsetSource::kPrior) {
+    return JsonError(path + ".source",
+                     "'" + source +
+                         "' is not a learned offset (want initialised, learned or "
+                         "restored)");
+  }
+  offset.source = *parsed_source;
+  RTTLOC_ASSIGN_OR_RETURN(const Json* mismatch, reader.Required("mismatch"));
+  if (!mismatch->is_boolean()) return JsonError(path + ".mismatch", "want true or false");
+  offset.mismatch = mismatch->get<bool>();
+  RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
+  return offset;
+}
+
+Result<OffsetState> ParseState(const Json& document) {
+  RTTLOC_ASSIGN_OR_RETURN(auto top, JsonObjectReader::From(document, ""));
+  RTTLOC_ASSIGN_OR_RETURN(std::string format, top.RequiredString("format"));
+  if (format != kFormat) {
+    return JsonError("format", "'" + format + "' is not an offsets state file (want \"" +
+                                   std::string(kFormat) + "\")");
+  }
+  RTTLOC_ASSIGN_OR_RETURN(int64_t version, top.RequiredInt("version"));
+  if (version != kOffsetStateVersion) {
+    return JsonError("version", "version " + std::to_string(version) +
+                                    " is not supported (this rttlocd reads version " +
+                                    std::to_string(kOffsetStateVersion) + ")");
+  }
+  OffsetState state;
+  RTTLOC_ASSIGN_OR_RETURN(state.site_name, top.RequiredString("site"));
+  RTTLOC_ASSIGN_OR_RETURN(int64_t written, top.RequiredInt("written_usec"));
+  if (written < 0) return JsonError("written_usec", "want a time >= 0");
+  state.written_usec = static_cast<uint64_t>(written);
+  RTTLOC_ASSIGN_OR_RETURN(const Json* array, top.Required("offsets"));
+  if (!array->is_array()) return JsonError("offsets", "want an array");
+  std::map<OffsetKey, size_t> first_index;
+  for (size_t i = 0; i < array->size(); ++i) {
+    const std::string path = "offsets[" + std::to_string(i) + "]";
+    RTTLOC_ASSIGN_OR_RETURN(LearnedOffset offset, ParseEntry((*array)[i], path));
+    auto [it, inserted] = first_index.emplace(offset.key, i);
+    if (!inserted) {
+      return JsonError(path, "duplicate of offsets[" + std::to_string(it->second) + "] (" +
+                                 KeyText(offset.key) + ")");
+    }
+    state.offsets.push_back(offset);
+  }
+  RTTLOC_RETURN_IF_ERROR(top.CheckNoUnknownKeys());
+  return state;
+}
+
+}  // namespace
+
+std::vector<LearnedOffset> PersistableOffsets(const std::vector<LearnedOffset>& offsets) {
+  std::vector<LearnedOffset> out;
+  for (const LearnedOffset& offset : offsets) {
+    if (offset.source == OffsetSource::kSite || offset.source == OffsetSource::kPrior) continue;
+    out.push_back(offset);
+  }
+  return out;
+}
+
+std::string OffsetStateToJson(const OffsetState& state) {
+  Json offsets = Json::array();
+  for (const LearnedOffset& offset : state.offsets) {
+    offsets.push_back({{"oui", offset.key.oui.ToString()},
+                       {"band", std::string(SubBandName(offset.key.band))},
+                       {"mode", std::string(RangingModeName(offset.key.mode))},
+                       {"offset_m", offset.offset_m},
+                       {"sd_m", offset.sd_m},
+                       {"n", static_cast<uint64_t>(offset.n)},
+                       {"source", std::string(OffsetSourceName(offset.source))},
+                       {"mismatch", offset.mismatch}});
+  }
+  Json document = {{"format", std::string(kFormat)},
+                   {"version", kOffsetStateVersion},
+                   {"site", state.site_name},
+                   {"written_usec", state.written_usec},
+                   {"offsets", std::move(offsets)}};
+  return document.dump(1) + "\n";
+}
+
+Result<OffsetState> ParseOffsetState(std::string_view text, const std::string& source) {
+  RTTLOC_ASSIGN_OR_RETURN(Json document, ParseDocument(text, source));
+  Result<OffsetState> state = ParseState(document);
+  if (!state) return Wrap(state.error(), source);
+  return state;
+}
+
+}  // namespace rttloc::core
