@@ -169,6 +169,47 @@ void AddDaemonKeys(std::vector<Key>& k) {
                            [d](Config& c) -> uint32_t& { return d(c).max_posterior_cells; }));
 }
 
+// [Calibration]: self-calibration of offsets while running (core/self_calibration.h) and where
+// rttlocd keeps what it learned.
+void AddCalibrationKeys(std::vector<Key>& k) {
+  using core::SelfCalibrationOptions;
+  auto s = [](Config& c) -> SelfCalibrationOptions& { return c.pipeline.self_calibration; };
+  k.push_back(
+      YesNoKey("Calibration", "SelfCalibration", [s](Config& c) -> bool& { return s(c).enabled; }));
+  k.push_back(DoubleKey("Calibration", "OneSidedPriorMeters", 0.0, 3000.0,
+                        [s](Config& c) -> double& { return s(c).one_sided_prior_m; }));
+  k.push_back(IntegerKey<size_t>("Calibration", "InitSamples", 5, 100'000,
+                                 [s](Config& c) -> size_t& { return s(c).init_samples; }));
+  k.push_back(IntegerKey<size_t>("Calibration", "FloorInitMinAps", 1, 1000,
+                                 [s](Config& c) -> size_t& { return s(c).floor_init_min_aps; }));
+  k.push_back(IntegerKey<size_t>("Calibration", "FloorInitPatience", 1, 1000,
+                                 [s](Config& c) -> size_t& { return s(c).floor_init_patience; }));
+  k.push_back(DoubleKey("Calibration", "MismatchMeters", 1.0, 3000.0,
+                        [s](Config& c) -> double& { return s(c).mismatch_m; }));
+  k.push_back(DoubleKey("Calibration", "MaxFixAccuracyMeters", 0.1, 1000.0,
+                        [s](Config& c) -> double& { return s(c).max_fix_accuracy_m; }));
+  k.push_back(DoubleKey("Calibration", "MaxFixAgeSec", 0.01, 3600.0,
+                        [s](Config& c) -> double& { return s(c).max_fix_age_s; }));
+  k.push_back(IntegerKey<size_t>("Calibration", "RefitEvery", 5, 100'000,
+                                 [s](Config& c) -> size_t& { return s(c).refit_every; }));
+  k.push_back(IntegerKey<size_t>("Calibration", "Window", 5, 10'000'000,
+                                 [s](Config& c) -> size_t& { return s(c).window; }));
+  k.push_back(DoubleKey("Calibration", "MaxStepMeters", 0.01, 1000.0,
+                        [s](Config& c) -> double& { return s(c).max_step_m; }));
+  k.push_back(DoubleKey("Calibration", "FloorInitSdMeters", 0.0, 1000.0,
+                        [s](Config& c) -> double& { return s(c).floor_init_sd_m; }));
+  k.push_back(DoubleKey("Calibration", "FixInitSdMeters", 0.0, 1000.0,
+                        [s](Config& c) -> double& { return s(c).fix_init_sd_m; }));
+  k.push_back(DoubleKey("Calibration", "MinSdMeters", 0.0, 1000.0,
+                        [s](Config& c) -> double& { return s(c).min_sd_m; }));
+  k.push_back(YesNoKey("Calibration", "RefineSiteOffsets",
+                       [s](Config& c) -> bool& { return s(c).refine_site_offsets; }));
+  k.push_back(StringKey("Calibration", "StateFile",
+                        [](Config& c) -> std::string& { return c.daemon.state_file; }));
+  k.push_back(DoubleKey("Calibration", "SaveIntervalSec", 1.0, 86400.0,
+                        [](Config& c) -> double& { return c.daemon.save_interval_s; }));
+}
+
 // [Rssi]: scan levels as range evidence (core/rssi_model.h, core/rssi_calibration.h).
 void AddRssiKeys(std::vector<Key>& k) {
   using core::RssiOptions;
@@ -336,6 +377,7 @@ const std::vector<Key>& Keys() {
                                                                                   : "mode");
                     }});
     AddRssiKeys(k);
+    AddCalibrationKeys(k);
     AddDaemonKeys(k);
     return k;
   }();

@@ -29,6 +29,10 @@ struct DaemonOptions {
   double fix_timeout_s = 10.0;  // ranging without a fix for this long: degraded
   double ap_forget_s = 60.0;    // an AccessPoint object goes when unseen for this long
   uint32_t max_posterior_cells = 250'000;  // cap on GetPosterior's max_cells
+  // [Calibration]: where learned offsets persist (empty: $STATE_DIRECTORY/offsets.json, else
+  // nowhere) and how often they are saved when they changed.
+  std::string state_file;
+  double save_interval_s = 60.0;
 };
 
 struct Config {

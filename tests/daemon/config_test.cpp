@@ -100,6 +100,39 @@ TEST(ConfigTest, DaemonKeysAreAppliedAndChecked) {
   ExpectRejected("[Daemon]\nSpeed=0\n", {"bad.conf:2", "Speed", "outside"});
 }
 
+TEST(ConfigTest, CalibrationKeysAreAppliedAndChecked) {
+  auto config = ParseConfig(
+      "[Calibration]\nSelfCalibration=no\nOneSidedPriorMeters=2500\nInitSamples=30\n"
+      "MismatchMeters=200\nMaxFixAccuracyMeters=3\nMaxStepMeters=2\nRefitEvery=10\n"
+      "Window=500\nRefineSiteOffsets=yes\nStateFile=/srv/rttloc/offsets.json\n"
+      "SaveIntervalSec=5\n",
+      "c.conf");
+  ASSERT_TRUE(config.has_value()) << config.error().ToString();
+  const core::SelfCalibrationOptions& s = config->pipeline.self_calibration;
+  EXPECT_FALSE(s.enabled);
+  EXPECT_DOUBLE_EQ(s.one_sided_prior_m, 2500.0);
+  EXPECT_EQ(s.init_samples, 30u);
+  EXPECT_DOUBLE_EQ(s.mismatch_m, 200.0);
+  EXPECT_DOUBLE_EQ(s.max_fix_accuracy_m, 3.0);
+  EXPECT_DOUBLE_EQ(s.max_step_m, 2.0);
+  EXPECT_EQ(s.refit_every, 10u);
+  EXPECT_EQ(s.window, 500u);
+  EXPECT_TRUE(s.refine_site_offsets);
+  EXPECT_EQ(config->daemon.state_file, "/srv/rttloc/offsets.json");
+  EXPECT_DOUBLE_EQ(config->daemon.save_interval_s, 5.0);
+  EXPECT_TRUE(Config{}.pipeline.self_calibration.enabled);
+  EXPECT_TRUE(Config{}.daemon.state_file.empty());
+
+  ExpectRejected("[Calibration]\nSelfCalibration=on\n",
+                 {"bad.conf:2", "[Calibration] SelfCalibration", "yes or no"});
+  ExpectRejected("[Calibration]\nInitSamples=2\n", {"bad.conf:2", "InitSamples", "outside"});
+  ExpectRejected("[Calibration]\nOneSidedPriorMeters=4000\n", {"bad.conf:2", "outside"});
+  ExpectRejected("[Calibration]\nSaveIntervalSec=0\n", {"bad.conf:2", "SaveIntervalSec"});
+  ExpectRejected("[Calibration]\nMaxStepMeters=x\n", {"bad.conf:2", "not a number"});
+  ExpectRejected("[Calibration]\nStateDir=/x\n", {"bad.conf:2", "unknown key"});
+  ExpectRejected("[Calibration]\nRefitEvery=50\nWindow=20\n", {"bad.conf", "window"});
+}
+
 TEST(ConfigTest, MissingFileIsNamed) {
   auto config = LoadConfig("/nonexistent/rttlocd.conf");
   ASSERT_FALSE(config.has_value());
