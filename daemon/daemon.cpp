@@ -220,6 +220,10 @@ Result<void> Daemon::SetUpBus() {
     if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
     return core::SiteToJson(engine_->pipeline->site());
   };
+  handlers.get_offsets = [this]() -> Result<std::vector<sd::OffsetInfo>> {
+    if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
+    return MakeOffsets(engine_->pipeline->Offsets());
+  };
   handlers.reload = [this]() { return Reload(); };
   RTTLOC_ASSIGN_OR_RETURN(service_, sd::LocatorService::Create(bus_.get(), *loop_, RTTLOC_VERSION,
                                                                std::move(handlers)));

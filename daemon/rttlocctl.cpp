@@ -1,6 +1,6 @@
 // rttlocctl: a client of rttlocd that uses only its public D-Bus API (docs/dbus-api.md):
-// status, position, watch, aps, map. Errors are one line: the daemon is absent, access is denied
-// by the bus policy, there is no fix yet.
+// status, position, watch, aps, offsets, map. Errors are one line: the daemon is absent, access is
+// denied by the bus policy, there is no fix yet.
 #include <systemd/sd-bus.h>
 
 #include <CLI/CLI.hpp>
@@ -363,6 +363,57 @@ int Aps() {
   return 0;
 }
 
+// offsets: GetOffsets as a table, or as a JSON array with the same columns.
+int Offsets(bool json) {
+  SdBusPtr bus = Connect();
+  SdBusMessagePtr reply = Call(bus.get(), sd::kRootPath, sd::kManagerInterface, "GetOffsets");
+  sd_bus_message* m = reply.get();
+  struct Row {
+    std::string oui, band, mode, source;
+    double offset_m, sd_m;
+    uint64_t n;
+    bool mismatch;
+  };
+  std::vector<Row> rows;
+  if (sd_bus_message_enter_container(m, 'a', "(sssddtsb)") < 0) throw Failure("malformed reply");
+  for (;;) {
+    const char *oui = nullptr, *band = nullptr, *mode = nullptr, *source = nullptr;
+    double offset_m = 0, sd_m = 0;
+    uint64_t n = 0;
+    int mismatch = 0;
+    const int r = sd_bus_message_read(m, "(sssddtsb)", &oui, &band, &mode, &offset_m, &sd_m, &n,
+                                      &source, &mismatch);
+    if (r < 0) throw Failure("malformed GetOffsets reply");
+    if (r == 0) break;
+    rows.push_back({oui, band, mode, source, offset_m, sd_m, n, mismatch != 0});
+  }
+  sd_bus_message_exit_container(m);
+  if (json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const Row& row : rows) {
+      out.push_back({{"oui", row.oui},
+                     {"band", row.band},
+                     {"mode", row.mode},
+                     {"offset_m", row.offset_m},
+                     {"sd_m", row.sd_m},
+                     {"n", row.n},
+                     {"source", row.source},
+                     {"mismatch", row.mismatch}});
+    }
+    std::printf("%s\n", out.dump().c_str());
+    return 0;
+  }
+  std::printf("%-8s %-7s %-9s %10s %7s %7s %-11s %s\n", "OUI", "BAND", "MODE", "OFFSET_M", "SD_M",
+              "N", "SOURCE", "MISMATCH");
+  for (const Row& row : rows) {
+    std::printf("%-8s %-7s %-9s %10.2f %7.2f %7llu %-11s %s\n", row.oui.c_str(), row.band.c_str(),
+                row.mode.c_str(), row.offset_m, row.sd_m, static_cast<unsigned long long>(row.n),
+                row.source.c_str(), row.mismatch ? "yes" : "no");
+  }
+  if (rows.empty()) std::printf("(no offset known yet)\n");
+  return 0;
+}
+
 int Map(const std::string& svg_path, uint32_t max_cells) {
   SdBusPtr bus = Connect();
   SdBusMessagePtr site_reply = Call(bus.get(), sd::kRootPath, sd::kManagerInterface, "GetSite");
@@ -536,6 +587,10 @@ int main(int argc, char** argv) {
   bool watch_json = false;
   watch->add_flag("--json", watch_json, "one JSON object per fix");
   CLI::App* aps = app.add_subcommand("aps", "the access points in view and their states");
+  CLI::App* offsets =
+      app.add_subcommand("offsets", "the range offsets in use: the site's and the learned ones");
+  bool offsets_json = false;
+  offsets->add_flag("--json", offsets_json, "one JSON array of objects");
   CLI::App* map = app.add_subcommand("map", "draw the posterior as an SVG heat map");
   std::string svg;
   uint32_t max_cells = 40'000;
@@ -557,6 +612,7 @@ int main(int argc, char** argv) {
     if (*position) return Position(json);
     if (*watch) return Watch(watch_json);
     if (*aps) return Aps();
+    if (*offsets) return Offsets(offsets_json);
     if (*map) return Map(svg, max_cells);
     if (*range)
       return rttloc::nl80211::RangeCommand(range_interface, range_bssids, range_burst, stdout,

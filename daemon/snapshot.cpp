@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "core/evaluation.h"
@@ -45,6 +46,8 @@ std::vector<sd::AccessPointInfo> MakeAccessPoints(const core::Pipeline& pipeline
   std::vector<sd::AccessPointInfo> out;
   const core::Site& site = pipeline.site();
   const double keep_alive_s = pipeline.options().selection.keep_alive_s;
+  std::map<core::OffsetKey, core::OffsetSource> sources;
+  for (const core::LearnedOffset& offset : pipeline.Offsets()) sources[offset.key] = offset.source;
   for (const core::ApRecord& record : pipeline.aps().records()) {
     const std::optional<double> seen_s = record.LastSeen();
     if (!seen_s || now_s - *seen_s > forget_s) continue;
@@ -59,10 +62,37 @@ std::vector<sd::AccessPointInfo> MakeAccessPoints(const core::Pipeline& pipeline
     info.z_m = site.AbsoluteZ(ap.level, ap.position.z());
     info.level = ap.level;
     if (record.sub_band) info.band = std::string(core::SubBandName(*record.sub_band));
-    if (record.offset_m) info.offset_m = *record.offset_m;
+    if (record.offset_m) {
+      info.offset_m = *record.offset_m;
+      // The key of the range the offset was applied to: its OUI, sub-band and mode.
+      if (record.sub_band) {
+        auto it = sources.find({record.bssid.oui(), *record.sub_band, record.last_mode});
+        // A two-sided key the calibrator never tracked (self-calibration off) uses its prior.
+        const core::OffsetSource source =
+            it != sources.end() ? it->second : core::OffsetSource::kPrior;
+        info.offset_source = std::string(core::OffsetSourceName(source));
+      }
+    }
     info.last_seen_usec = realtime(*seen_s);
     if (record.last_success_s) info.last_range_m = record.last_corrected_m;
     info.state = std::string(core::ApStateName(record.State(now_s, keep_alive_s)));
+    out.push_back(std::move(info));
+  }
+  return out;
+}
+
+std::vector<sd::OffsetInfo> MakeOffsets(const std::vector<core::LearnedOffset>& offsets) {
+  std::vector<sd::OffsetInfo> out;
+  for (const core::LearnedOffset& offset : offsets) {
+    sd::OffsetInfo info;
+    info.oui = offset.key.oui.ToString();
+    info.band = std::string(core::SubBandName(offset.key.band));
+    info.mode = std::string(core::RangingModeName(offset.key.mode));
+    info.offset_m = offset.offset_m;
+    info.sd_m = offset.sd_m;
+    info.n = offset.n;
+    info.source = std::string(core::OffsetSourceName(offset.source));
+    info.mismatch = offset.mismatch;
     out.push_back(std::move(info));
   }
   return out;

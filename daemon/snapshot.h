@@ -28,6 +28,9 @@ sd::PositionFix MakePositionFix(const core::Fix& fix, const core::Pipeline& pipe
 std::vector<sd::AccessPointInfo> MakeAccessPoints(const core::Pipeline& pipeline, double now_s,
                                                   double forget_s, const RealtimeOf& realtime);
 
+// The offsets in use, one per key (the site's and the learned ones), in key order.
+std::vector<sd::OffsetInfo> MakeOffsets(const std::vector<core::LearnedOffset>& offsets);
+
 // The posterior of one level, summed over square blocks of cells so that at most `max_cells`
 // remain (blocks at the far edges may be partial); values are probability mass.
 sd::PosteriorGrid DownsamplePosterior(const core::GridMap& map, std::span<const float> values,

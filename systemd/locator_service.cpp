@@ -184,6 +184,9 @@ struct LocatorService::Access {
       if (name == "Level") return sd_bus_message_append(reply, "i", static_cast<int32_t>(ap.level));
       if (name == "Band") return sd_bus_message_append(reply, "s", ap.band.c_str());
       if (name == "OffsetMeters") return sd_bus_message_append(reply, "d", ap.offset_m);
+      if (name == "OffsetSource") {
+        return sd_bus_message_append(reply, "s", ap.offset_source.c_str());
+      }
       if (name == "LastSeenUSec") return sd_bus_message_append(reply, "t", ap.last_seen_usec);
       if (name == "LastRangeMeters") return sd_bus_message_append(reply, "d", ap.last_range_m);
       if (name == "State") return sd_bus_message_append(reply, "s", ap.state.c_str());
@@ -280,6 +283,30 @@ struct LocatorService::Access {
     });
   }
 
+  static int GetOffsets(sd_bus_message* m, void* userdata, sd_bus_error* error) {
+    return Guard(error, [&] {
+      LocatorService& s = Of(userdata);
+      if (!s.handlers_.get_offsets)
+        return sd_bus_error_set(error, kErrorNotSupported, "no offsets");
+      Result<std::vector<OffsetInfo>> offsets = s.handlers_.get_offsets();
+      if (!offsets) return SetBusError(error, offsets.error());
+      sd_bus_message* reply = nullptr;
+      int r = sd_bus_message_new_method_return(m, &reply);
+      if (r < 0) return r;
+      SdBusMessagePtr owned(reply);
+      if ((r = sd_bus_message_open_container(reply, 'a', "(sssddtsb)")) < 0) return r;
+      for (const OffsetInfo& o : *offsets) {
+        if ((r = sd_bus_message_append(reply, "(sssddtsb)", o.oui.c_str(), o.band.c_str(),
+                                       o.mode.c_str(), o.offset_m, o.sd_m, o.n, o.source.c_str(),
+                                       static_cast<int>(o.mismatch))) < 0) {
+          return r;
+        }
+      }
+      if ((r = sd_bus_message_close_container(reply)) < 0) return r;
+      return sd_bus_send(nullptr, reply, nullptr);
+    });
+  }
+
   static int Reload(sd_bus_message* m, void* userdata, sd_bus_error* error) {
     return Guard(error, [&] {
       LocatorService& s = Of(userdata);
@@ -364,6 +391,8 @@ const sd_bus_vtable kManagerVtable[] = {
                              SD_BUS_PARAM(grid), A::GetPosterior, SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_METHOD_WITH_NAMES("GetSite", "", , "s", SD_BUS_PARAM(site_json), A::GetSite,
                              SD_BUS_VTABLE_UNPRIVILEGED),
+    SD_BUS_METHOD_WITH_NAMES("GetOffsets", "", , "a(sssddtsb)", SD_BUS_PARAM(offsets),
+                             A::GetOffsets, SD_BUS_VTABLE_UNPRIVILEGED),
     // Unprivileged for sd-bus: the handler checks the caller itself.
     SD_BUS_METHOD("Reload", "", "", A::Reload, SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_VTABLE_END,
@@ -407,6 +436,7 @@ const sd_bus_vtable kAccessPointVtable[] = {
     SD_BUS_PROPERTY("Level", "i", A::AccessPointProperty, 0, kEmits),
     SD_BUS_PROPERTY("Band", "s", A::AccessPointProperty, 0, kEmits),
     SD_BUS_PROPERTY("OffsetMeters", "d", A::AccessPointProperty, 0, kEmits),
+    SD_BUS_PROPERTY("OffsetSource", "s", A::AccessPointProperty, 0, kEmits),
     SD_BUS_PROPERTY("LastSeenUSec", "t", A::AccessPointProperty, 0, kEmits),
     SD_BUS_PROPERTY("LastRangeMeters", "d", A::AccessPointProperty, 0, kEmits),
     SD_BUS_PROPERTY("State", "s", A::AccessPointProperty, 0, kEmits),
@@ -543,6 +573,7 @@ void LocatorService::SetAccessPoints(std::vector<AccessPointInfo> aps) {
     AddIfChanged(changed, "Level", old.level, ap.level);
     AddIfChanged(changed, "Band", old.band, ap.band);
     AddIfChanged(changed, "OffsetMeters", old.offset_m, ap.offset_m);
+    AddIfChanged(changed, "OffsetSource", old.offset_source, ap.offset_source);
     AddIfChanged(changed, "LastSeenUSec", old.last_seen_usec, ap.last_seen_usec);
     AddIfChanged(changed, "LastRangeMeters", old.last_range_m, ap.last_range_m);
     AddIfChanged(changed, "State", old.state, ap.state);

@@ -72,11 +72,24 @@ struct AccessPointInfo {
   int level = 0;
   std::string band;  // sub-band: "2g4", "5g-low", ...; "" before a scan names the channel
   double offset_m = kUnknown;
+  std::string offset_source;    // of the offset now used for its key: site|prior|...; "" before one
   uint64_t last_seen_usec = 0;  // CLOCK_REALTIME; 0: never
   double last_range_m = kUnknown;
   std::string state;  // responding|not-responding|candidate|unusable
 
   bool operator==(const AccessPointInfo&) const = default;
+};
+
+// One offset key's state (core/self_calibration.h's LearnedOffset, as text).
+struct OffsetInfo {
+  std::string oui;   // "a0:b1:c2"
+  std::string band;  // sub-band
+  std::string mode;  // one_sided|two_sided
+  double offset_m = 0.0;
+  double sd_m = 0.0;
+  uint64_t n = 0;      // ranges that informed it
+  std::string source;  // site|prior|initialised|learned|restored
+  bool mismatch = false;
 };
 
 // A posterior for maps: one level, downsampled, row-major from the min corner.
@@ -94,6 +107,7 @@ class LocatorService {
   struct Handlers {
     std::function<core::Result<PosteriorGrid>(uint32_t max_cells)> get_posterior;
     std::function<core::Result<std::string>()> get_site;
+    std::function<core::Result<std::vector<OffsetInfo>>()> get_offsets;
     // Called only for callers allowed to change state (root and the daemon's own user).
     std::function<core::Result<void>()> reload;
   };

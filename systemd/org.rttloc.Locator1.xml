@@ -30,6 +30,9 @@
     <method name="GetSite">
       <arg name="site_json" type="s" direction="out"/>
     </method>
+    <method name="GetOffsets">
+      <arg name="offsets" type="a(sssddtsb)" direction="out"/>
+    </method>
     <method name="Reload">
     </method>
   </interface>
@@ -70,6 +73,7 @@
     <property name="Level" type="i" access="read"/>
     <property name="Band" type="s" access="read"/>
     <property name="OffsetMeters" type="d" access="read"/>
+    <property name="OffsetSource" type="s" access="read"/>
     <property name="LastSeenUSec" type="t" access="read"/>
     <property name="LastRangeMeters" type="d" access="read"/>
     <property name="State" type="s" access="read"/>

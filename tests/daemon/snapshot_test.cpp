@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <numeric>
 
 #include "tests/core/test_sites.h"
@@ -62,6 +63,51 @@ TEST(SnapshotTest, AccessPointsAreThoseSeenRecentlyWithTheirScanFacts) {
   EXPECT_EQ(b.level, 1);
   EXPECT_DOUBLE_EQ(b.z_m, 6.5);  // absolute: floor 4 m + 2.5 m
   EXPECT_TRUE(MakeAccessPoints(**pipeline, 71.0, 60.0, FakeRealtime).empty());
+}
+
+TEST(SnapshotTest, OffsetsAndTheSourceOfAnApsOffset) {
+  core::Site site = TwoApSite();
+  const core::OffsetKey key{*core::ParseOui("aa:00:00"), core::SubBand::k5gLow,
+                            core::RangingMode::kTwoSided};
+  site.offsets = {{key, 1.5}};
+  auto pipeline = core::Pipeline::Create(site, core::PipelineOptions{});
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  core::ScanEvent scan;
+  scan.t_s = 10.0;
+  scan.bss = {core::ScanBss{Mac("aa:00:00:00:00:11"), 5180, -60.0, "x", true, 20},
+              core::ScanBss{Mac("aa:00:00:00:00:02"), 2412, -70.0, "x", true, 20}};
+  (*pipeline)->OnScan(scan);
+  EXPECT_EQ(MakeAccessPoints(**pipeline, 10.0, 60.0, FakeRealtime)[0].offset_source, "");
+  core::RangeEvent range;
+  range.t_s = 10.5;
+  for (const char* bssid : {"aa:00:00:00:00:11", "aa:00:00:00:00:02"}) {
+    core::RangeResult result;
+    result.bssid = Mac(bssid);
+    result.status = core::RangeStatus::kSuccess;
+    result.mode = core::RangingMode::kTwoSided;
+    result.freq_mhz = std::string(bssid).back() == '1' ? 5180 : 2412;
+    result.dist_m = 5.0;
+    result.attempts = result.successes = 2;
+    range.results.push_back(result);
+  }
+  (void)(*pipeline)->OnRange(range);
+  const std::vector<sd::AccessPointInfo> aps =
+      MakeAccessPoints(**pipeline, 11.0, 60.0, FakeRealtime);
+  ASSERT_EQ(aps.size(), 2u);
+  EXPECT_DOUBLE_EQ(aps[0].offset_m, 1.5);
+  EXPECT_EQ(aps[0].offset_source, "site");
+  EXPECT_EQ(aps[1].offset_source, "prior");  // a two-sided key without one starts from 0 m
+
+  const std::vector<sd::OffsetInfo> offsets = MakeOffsets((*pipeline)->Offsets());
+  ASSERT_EQ(offsets.size(), 2u);
+  const auto site_offset = std::find_if(offsets.begin(), offsets.end(),
+                                        [](const sd::OffsetInfo& o) { return o.band == "5g-low"; });
+  ASSERT_NE(site_offset, offsets.end());
+  EXPECT_EQ(site_offset->oui, "aa:00:00");
+  EXPECT_EQ(site_offset->mode, "two_sided");
+  EXPECT_DOUBLE_EQ(site_offset->offset_m, 1.5);
+  EXPECT_EQ(site_offset->source, "site");
+  EXPECT_FALSE(site_offset->mismatch);
 }
 
 TEST(SnapshotTest, AFixCountsApsNotBssidsAndCarriesGeorefAndTruth) {

@@ -59,6 +59,12 @@ class LocatorServiceTest : public ::testing::Test {
     handlers.get_site = []() -> core::Result<std::string> {
       throw std::runtime_error("site handler exploded");
     };
+    handlers.get_offsets = [this]() -> core::Result<std::vector<OffsetInfo>> {
+      if (no_offsets_) return core::MakeError(core::ErrorCode::kUnsupported, "no radio here");
+      return std::vector<OffsetInfo>{
+          {"a0:b1:c2", "5g-low", "one_sided", 2614.875, 0.5, 1260, "learned", false},
+          {"d0:e1:f2", "2g4", "one_sided", 452.25, 2.5, 180, "restored", true}};
+    };
     handlers.reload = [this]() -> core::Result<void> {
       ++reloads_;
       if (fail_reload_) return core::MakeError(core::ErrorCode::kParse, "x.conf:3: bad");
@@ -267,6 +273,7 @@ class LocatorServiceTest : public ::testing::Test {
     ap.z_m = 6.5;
     ap.band = "5g-low";
     ap.offset_m = 2612.0;
+    ap.offset_source = "site";
     ap.last_seen_usec = 5;
     ap.last_range_m = 14.5;
     ap.state = state;
@@ -282,6 +289,7 @@ class LocatorServiceTest : public ::testing::Test {
   uint32_t asked_cells_ = 0;
   int reloads_ = 0;
   bool fail_reload_ = false;
+  bool no_offsets_ = false;
 };
 
 TEST_F(LocatorServiceTest, ManagerPropertiesAndOnlyTheChangedOnesAreSignalled) {
@@ -402,6 +410,7 @@ TEST_F(LocatorServiceTest, AccessPointsComeChangeAndGo) {
   EXPECT_EQ(GetString(ap1, kAccessPointInterface, "Address"), "a0:b1:c2:00:00:01");
   EXPECT_EQ(GetString(ap1, kAccessPointInterface, "Band"), "5g-low");
   EXPECT_EQ(GetDouble(ap2, kAccessPointInterface, "OffsetMeters"), 2612.0);
+  EXPECT_EQ(GetString(ap2, kAccessPointInterface, "OffsetSource"), "site");
 
   signals_.clear();
   AccessPointInfo changed = SampleAp("a0b1c2000001", "responding");
@@ -542,6 +551,34 @@ TEST_F(LocatorServiceTest, GetPosteriorPassesTheCellLimitAndMapsErrors) {
   m = NewCall(kRootPath, kManagerInterface, "GetPosterior");
   ASSERT_GE(sd_bus_message_append(m, "u", 13u), 0);
   EXPECT_EQ(Send(m).error_name, kErrorNotSupported);
+}
+
+TEST_F(LocatorServiceTest, GetOffsetsListsEveryKeyOrSaysWhyNot) {
+  CallResult r = Call(kRootPath, kManagerInterface, "GetOffsets");
+  ASSERT_TRUE(r.reply) << r.error_name << ": " << r.error_message;
+  sd_bus_message* m = r.reply.get();
+  ASSERT_GE(sd_bus_message_enter_container(m, 'a', "(sssddtsb)"), 0);
+  std::vector<std::string> rows;
+  for (;;) {
+    const char *oui, *band, *mode, *source;
+    double offset_m, sd_m;
+    uint64_t n;
+    int mismatch;
+    const int read = sd_bus_message_read(m, "(sssddtsb)", &oui, &band, &mode, &offset_m, &sd_m, &n,
+                                         &source, &mismatch);
+    ASSERT_GE(read, 0);
+    if (read == 0) break;
+    rows.push_back(std::string(oui) + " " + band + " " + mode + " " + std::to_string(offset_m) +
+                   " " + std::to_string(sd_m) + " " + std::to_string(n) + " " + source + " " +
+                   (mismatch ? "yes" : "no"));
+  }
+  EXPECT_EQ(rows, (std::vector<std::string>{
+                      "a0:b1:c2 5g-low one_sided 2614.875000 0.500000 1260 learned no",
+                      "d0:e1:f2 2g4 one_sided 452.250000 2.500000 180 restored yes"}));
+  no_offsets_ = true;
+  CallResult none = Call(kRootPath, kManagerInterface, "GetOffsets");
+  EXPECT_EQ(none.error_name, kErrorNotSupported);
+  EXPECT_EQ(none.error_message, "no radio here");
 }
 
 TEST_F(LocatorServiceTest, AThrowingHandlerAnswersFailedAndTheServiceGoesOn) {
