@@ -141,6 +141,7 @@ add_library(rttloc_daemon STATIC
   daemon/daemon.cpp
   daemon/georef.cpp
   daemon/snapshot.cpp
+  daemon/state_store.cpp
 )
 target_compile_definitions(rttloc_daemon PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}"
                                                  RTTLOC_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}")

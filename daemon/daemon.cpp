@@ -12,6 +12,7 @@
 #include "core/recording_radio.h"
 #include "core/site.h"
 #include "daemon/snapshot.h"
+#include "daemon/state_store.h"
 #include "systemd/bus.h"
 #include "systemd/log.h"
 #include "systemd/notify.h"
@@ -87,6 +88,7 @@ Result<Config> LoadSettings(const CommandLine& command_line) {
     const std::filesystem::path base = std::filesystem::absolute(path).parent_path();
     config.daemon.site = Absolute(config.daemon.site, base).string();
     config.daemon.replay = Absolute(config.daemon.replay, base).string();
+    config.daemon.state_file = Absolute(config.daemon.state_file, base).string();
   } else if (command_line.config_required) {
     return MakeError(ErrorCode::kNotFound, path + ": no such file");
   }
@@ -198,6 +200,8 @@ Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) 
                           d->loop_->AddSignal(SIGHUP, [self] { (void)self->Reload(); }));
   RTTLOC_RETURN_IF_ERROR(d->SetUpBus());
   RTTLOC_ASSIGN_OR_RETURN(bool watchdog, d->loop_->EnableWatchdog());
+  // Only now that start-up cannot fail (its errors are one line): the learned offsets.
+  d->RestoreOffsets(nullptr);
 
   d->SyncIoWatches();
   d->Housekeeping(d->NowS());
@@ -237,9 +241,11 @@ int Daemon::Run() {
   Result<int> code = loop_->Run();
   sd::NotifyStopping("stopping");
   if (!code) {
+    SaveOffsets();
     Log(LogLevel::kError, "%s", code.error().ToString().c_str());
     return 1;
   }
+  SaveOffsets();
   Log(LogLevel::kInfo, "stopping after %zu fixes", engine_ ? engine_->fixes : size_t{0});
   return *code;
 }
@@ -324,6 +330,10 @@ void Daemon::Housekeeping(double host_now_s) {
     service_->SetDevices({});
   }
   service_->SetManager(ManagerState(host_now_s));
+  if (host_now_s >= next_save_s_) {
+    SaveOffsets();
+    next_save_s_ = host_now_s + config_.daemon.save_interval_s;
+  }
   const std::string status = StatusLine();
   if (status != last_status_) {
     sd::NotifyStatus(status);
@@ -444,6 +454,56 @@ void Daemon::SyncIoWatches() {
   }
 }
 
+void Daemon::RestoreOffsets(const core::OffsetState* carried) {
+  state_path_.clear();
+  saved_offsets_.clear();
+  next_save_s_ = NowS() + config_.daemon.save_interval_s;
+  if (!engine_ || !config_.pipeline.self_calibration.enabled) return;
+  core::Pipeline& pipeline = *engine_->pipeline;
+  state_path_ = OffsetStatePath(config_.daemon, std::getenv("STATE_DIRECTORY"));
+  if (!state_path_.empty()) {
+    const int64_t now_unix_s = static_cast<int64_t>(sd::ClockUsec(CLOCK_REALTIME) / 1'000'000);
+    const LoadedOffsets loaded = LoadOffsetState(state_path_, site_name_, now_unix_s);
+    if (!loaded.warning.empty()) Log(LogLevel::kWarning, "%s", loaded.warning.c_str());
+    if (!loaded.note.empty()) Log(LogLevel::kInfo, "%s", loaded.note.c_str());
+    pipeline.RestoreOffsets(loaded.offsets);
+  } else {
+    Log(LogLevel::kInfo,
+        "learned offsets are not kept across restarts (no [Calibration] StateFile= and no "
+        "$STATE_DIRECTORY)");
+    if (carried && carried->site_name == site_name_) pipeline.RestoreOffsets(carried->offsets);
+  }
+  saved_offsets_ = OffsetsFingerprint();
+}
+
+std::string Daemon::OffsetsFingerprint() const {
+  if (!engine_) return {};
+  return core::OffsetStateToJson(
+      {site_name_, 0, core::PersistableOffsets(engine_->pipeline->Offsets())});
+}
+
+void Daemon::SaveOffsets() {
+  if (!engine_ || state_path_.empty()) return;
+  const std::string now = OffsetsFingerprint();
+  if (now == saved_offsets_) return;
+  const std::vector<core::LearnedOffset> offsets = engine_->pipeline->Offsets();
+  Result<void> saved =
+      SaveOffsetState(state_path_, site_name_, offsets, sd::ClockUsec(CLOCK_REALTIME));
+  if (!saved) {
+    if (!save_failing_) {
+      Log(LogLevel::kWarning, "cannot save the learned offsets (trying again every %.0f s): %s",
+          config_.daemon.save_interval_s, saved.error().ToString().c_str());
+    }
+    save_failing_ = true;
+    return;
+  }
+  if (save_failing_) Log(LogLevel::kInfo, "saved the learned offsets to %s", state_path_.c_str());
+  save_failing_ = false;
+  saved_offsets_ = now;
+  Log(LogLevel::kDebug, "saved %zu learned offsets to %s", core::PersistableOffsets(offsets).size(),
+      state_path_.c_str());
+}
+
 Result<sd::PosteriorGrid> Daemon::Posterior(uint32_t max_cells) const {
   if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
   const core::Pipeline& pipeline = *engine_->pipeline;
@@ -467,6 +527,10 @@ Result<void> Daemon::Reload() {
   };
   Result<Config> config = LoadSettings(command_line_);
   if (!config) return fail(config.error());
+  // What was learned so far goes to disk first: the new pipeline reads it back from there.
+  SaveOffsets();
+  std::optional<core::OffsetState> carried;
+  if (engine_) carried = core::OffsetState{site_name_, 0, engine_->pipeline->Offsets()};
   // The same backend settings keep the running radio (a replay goes on where it was).
   const bool same_backend = engine_ && KeyOf(config->daemon) == KeyOf(config_.daemon);
   Result<std::unique_ptr<Engine>> engine =
@@ -483,6 +547,7 @@ Result<void> Daemon::Reload() {
     return fail(engine.error());
   }
   config_ = std::move(*config);
+  RestoreOffsets(carried ? &*carried : nullptr);
   SyncIoWatches();
   Housekeeping(NowS());
   Schedule();

@@ -7,6 +7,7 @@
 #ifndef RTTLOC_DAEMON_DAEMON_H_
 #define RTTLOC_DAEMON_DAEMON_H_
 
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -14,6 +15,7 @@
 #include <string>
 
 #include "core/locator.h"
+#include "core/offset_state.h"
 #include "core/pipeline.h"
 #include "core/result.h"
 #include "daemon/backend.h"
@@ -53,6 +55,13 @@ class Daemon {
   // A pipeline on `config`'s site and a backend: a new one, or `*reuse` (taken only on success).
   core::Result<std::unique_ptr<Engine>> StartEngine(const Config& config,
                                                     std::unique_ptr<Backend>* reuse);
+  // Gives the running pipeline the learned offsets of the state file, or without one `carried`
+  // (the previous pipeline's, on a reload) when the site is the same; logs what it found.
+  void RestoreOffsets(const core::OffsetState* carried);
+  // Writes the learned offsets to the state file if they changed since it was read or written.
+  void SaveOffsets();
+  // The persistable offsets of the running pipeline, as compared between saves.
+  std::string OffsetsFingerprint() const;
   // No radio here (`why`): no engine, the configured site's name kept for SiteName.
   core::Result<void> BecomeUnavailable(const core::Error& why, const Config& config);
   core::Result<void> SetUpBus();
@@ -88,6 +97,10 @@ class Daemon {
   double scheduled_wake_s_ = 0.0;       // for the debug log: how late the loop woke
   double wake_late_ms_ = 0.0;
   std::string last_status_;
+  std::filesystem::path state_path_;  // learned offsets; empty: not persisted
+  std::string saved_offsets_;         // OffsetsFingerprint() when last read or written
+  double next_save_s_ = 0.0;          // host clock
+  bool save_failing_ = false;         // one warning per run of failures
   double last_error_log_s_ = -1e9;
   size_t suppressed_errors_ = 0;
 };

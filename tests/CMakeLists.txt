@@ -78,6 +78,7 @@ rttloc_test(notify_test systemd/notify_test.cpp LIBS rttloc::systemd)
 rttloc_test(backend_test daemon/backend_test.cpp LIBS rttloc_daemon)
 rttloc_test(georef_test daemon/georef_test.cpp LIBS rttloc_daemon)
 rttloc_test(snapshot_test daemon/snapshot_test.cpp LIBS rttloc_daemon)
+rttloc_test(state_store_test daemon/state_store_test.cpp LIBS rttloc_daemon)
 
 # Integration tests: the real programs on private dbus-daemons, driven by clients we did not write
 # (busctl, gdbus, python3-dbus). The system's python3 is the one with python3-dbus.

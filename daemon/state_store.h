@@ -1,0 +1,49 @@
+// rttlocd's state on disk: the offsets learned while running (core/offset_state.h), kept across
+// restarts. Written atomically (a crash leaves the old file or the new one); read back at start
+// and on reload; a torn or corrupt file is set aside and learning starts again.
+#ifndef RTTLOC_DAEMON_STATE_STORE_H_
+#define RTTLOC_DAEMON_STATE_STORE_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/result.h"
+#include "core/self_calibration.h"
+#include "daemon/config.h"
+
+namespace rttloc::daemon {
+
+// Replaces `path` by `text` so that readers, and a crash at any point, see the old file or the new
+// one: writes "<path>.tmp" in the same folder, fsyncs it, renames it over `path`, fsyncs the
+// folder. On failure `path` is untouched and the temporary file removed.
+core::Result<void> WriteFileAtomically(const std::filesystem::path& path, std::string_view text);
+
+// Where the offsets live: [Calibration] StateFile= when set, else offsets.json in systemd's
+// StateDirectory= (`state_directory`: the value of $STATE_DIRECTORY, a colon-separated list, the
+// first taken), else nowhere (empty: nothing is persisted).
+std::filesystem::path OffsetStatePath(const DaemonOptions& options, const char* state_directory);
+
+struct LoadedOffsets {
+  std::vector<core::LearnedOffset> offsets;  // to restore; empty when there is nothing usable
+  std::string warning;  // one sentence when the file was corrupt, unreadable or another site's
+  std::string note;     // one sentence on what was read, for the info log
+  std::filesystem::path set_aside;  // where a corrupt file went
+};
+
+// Reads the state file for `site_name`. A missing file is no warning (a first run). A file that
+// does not parse is renamed to "<path>.corrupt-<now_unix_s>" and ignored; one for another site, or
+// one that cannot be read, is ignored. Never fails: the daemon carries on without.
+LoadedOffsets LoadOffsetState(const std::filesystem::path& path, const std::string& site_name,
+                              int64_t now_unix_s);
+
+// Writes the offsets worth keeping (core::PersistableOffsets) for `site_name`.
+core::Result<void> SaveOffsetState(const std::filesystem::path& path, const std::string& site_name,
+                                   const std::vector<core::LearnedOffset>& offsets,
+                                   uint64_t now_realtime_usec);
+
+}  // namespace rttloc::daemon
+
+#endif  // RTTLOC_DAEMON_STATE_STORE_H_
