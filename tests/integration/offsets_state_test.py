@@ -1,0 +1,233 @@
+#!/usr/bin/python3
+"""Learned offsets persist: rttlocd on the simulated box store whose site file has no offsets
+learns them, saves them to its state file, and after kill -9 and a restart has them back at once
+(source "restored", the same values). A torn state file is set aside with one warning and the
+daemon runs on; another site's file is ignored; without a state directory nothing is written.
+`rttlocctl offsets` shows all of it through the public D-Bus API."""
+import glob
+import json
+import os
+import shutil
+import signal
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+LEARN_SPEED = 10  # the simulation clock against real time while learning
+LEARNED = ("initialised", "learned")
+
+
+def offsets(bus, *extra):
+    result = harness.ctl(bus, "offsets", "--json", *extra)
+    if result.returncode != 0:
+        raise AssertionError(f"rttlocctl offsets failed ({result.returncode}): {result.stderr}")
+    return json.loads(result.stdout)
+
+
+def key(entry):
+    return (entry["oui"], entry["band"], entry["mode"])
+
+
+class OffsetsStateTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.sim_dir = tempfile.mkdtemp(prefix="rttloc-offsets-sim-")
+        harness.run([harness.RTTLOC, "simulate", "--scenario", "boxstore", "--no-offsets",
+                     "--out", cls.sim_dir, "--walks", "1", "--seconds", "5"], check=True,
+                    timeout=300)
+        cls.site = os.path.join(cls.sim_dir, "boxstore.site.json")
+        site = harness.read_json(cls.site)
+        assert not site.get("offsets"), "--no-offsets left offsets in the site file"
+        cls.site_name = site["name"]
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.sim_dir, ignore_errors=True)
+
+    def setUp(self):
+        self.bus = harness.Bus("session")
+        self.state_dir = tempfile.mkdtemp(prefix="rttloc-state-")
+        self.state_file = os.path.join(self.state_dir, "offsets.json")
+        self.config = os.path.join(self.state_dir, "..", os.path.basename(self.state_dir) + ".conf")
+        with open(self.config, "w") as f:
+            f.write("[Calibration]\nSaveIntervalSec=1\n")
+
+    def tearDown(self):
+        self.bus.close()
+        shutil.rmtree(self.state_dir, ignore_errors=True)
+        if os.path.exists(self.config):
+            os.unlink(self.config)
+
+    def start(self, speed, state_directory=True):
+        env = {"STATE_DIRECTORY": self.state_dir} if state_directory else {}
+        if not state_directory:
+            env["STATE_DIRECTORY"] = ""
+        return harness.Daemon(self.bus, ["--config", self.config, "--backend", "sim", "--site",
+                                         self.site, "--speed", str(speed)], env=env)
+
+    def wait_for_learned_offsets(self, daemon, timeout):
+        """Until at least two keys are initialised or learned; the GetOffsets rows. (The sim
+        backend ranges two-sided, as nl80211 initiators do: those keys learn from fixes.)"""
+        deadline = time.monotonic() + timeout
+        while True:
+            if daemon.proc.poll() is not None:
+                self.fail(f"rttlocd exited ({daemon.proc.returncode}): {daemon.read_log()}")
+            rows = offsets(self.bus)
+            learned = [r for r in rows if r["source"] in LEARNED]
+            if len(learned) >= 2:
+                return rows
+            if time.monotonic() > deadline:
+                self.fail(f"no offsets learned within {timeout} s: {rows}")
+            time.sleep(0.5)
+
+    def wait_for_state_file(self, want_keys, timeout=15):
+        deadline = time.monotonic() + timeout
+        while True:
+            if os.path.exists(self.state_file):
+                state = harness.read_json(self.state_file)
+                if want_keys <= {key(e) for e in state["offsets"]}:
+                    return state
+            if time.monotonic() > deadline:
+                self.fail(f"{self.state_file} never held {want_keys}")
+            time.sleep(0.2)
+
+    def test_learned_offsets_come_back_after_kill_9(self):
+        daemon = self.start(LEARN_SPEED)
+        self.assertIn("no learned offsets yet", daemon.read_log())
+        rows = self.wait_for_learned_offsets(daemon, timeout=150)
+        learned_keys = {key(r) for r in rows if r["source"] in LEARNED}
+        self.wait_for_state_file(learned_keys)
+        daemon.proc.kill()  # SIGKILL: no clean shutdown, only the periodic saves count
+        daemon.proc.wait(timeout=10)
+        self.bus.wait_for_owner(False, timeout=10)
+
+        state = harness.read_json(self.state_file)
+        self.assertEqual(state["format"], "rttloc-offsets")
+        self.assertEqual(state["version"], 1)
+        self.assertEqual(state["site"], self.site_name)
+        self.assertGreater(state["written_usec"], 0)
+        saved = {key(e): e for e in state["offsets"]}
+        self.assertTrue(learned_keys <= set(saved), (learned_keys, saved))
+        for entry in saved.values():
+            self.assertIn(entry["source"], LEARNED + ("restored",))
+
+        # At real-time pace the first answer comes long before any refit could move an offset.
+        restarted = self.start(1)
+        rows = {key(r): r for r in offsets(self.bus)}
+        for k, entry in saved.items():
+            self.assertIn(k, rows, rows)
+            got = rows[k]
+            self.assertEqual(got["source"], "restored", got)
+            self.assertEqual(got["offset_m"], entry["offset_m"], k)
+            self.assertEqual(got["sd_m"], entry["sd_m"], k)
+            self.assertEqual(got["n"], entry["n"], k)
+            self.assertEqual(got["mismatch"], entry["mismatch"], k)
+        self.assertIn(f"restored {len(saved)} learned offsets from {self.state_file}",
+                      restarted.read_log())
+
+        # The AccessPoint objects say which kind of offset their ranges had subtracted.
+        deadline = time.monotonic() + 30
+        sources = set()
+        while "restored" not in sources and time.monotonic() < deadline:
+            time.sleep(0.2)
+            connection = self.bus.connect()
+            manager = connection.get_object(harness.BUS_NAME, harness.ROOT)
+            objects = manager.GetManagedObjects(
+                dbus_interface="org.freedesktop.DBus.ObjectManager")
+            sources = {str(i[harness.AP_IFACE]["OffsetSource"]) for i in objects.values()
+                       if harness.AP_IFACE in i}
+            connection.close()
+        self.assertIn("restored", sources)
+
+        table = harness.ctl(self.bus, "offsets")
+        self.assertEqual(table.returncode, 0, table.stderr)
+        lines = table.stdout.splitlines()
+        self.assertRegex(lines[0], r"^OUI +BAND +MODE +OFFSET_M +SD_M +N +SOURCE +MISMATCH$")
+        self.assertTrue(any(" restored " in line for line in lines[1:]), table.stdout)
+        for line in lines[1:]:
+            self.assertRegex(line, r"^[0-9a-f]{2}:[0-9a-f]{2}:[0-9a-f]{2} +\S+ +(one|two)_sided "
+                                   r"+-?\d+\.\d\d +\d+\.\d\d +\d+ +\S+ +(yes|no)$")
+
+        # A reload (SIGHUP) saves what changed and reads the file back: nothing learned is lost.
+        restarted.proc.send_signal(signal.SIGHUP)
+        deadline = time.monotonic() + 20
+        while restarted.read_log().count("reloaded:") < 1:
+            if time.monotonic() > deadline:
+                self.fail("no reload: " + restarted.read_log())
+            time.sleep(0.1)
+        self.assertGreaterEqual(restarted.read_log().count("learned offsets from"), 2)
+        rows = {key(r): r for r in offsets(self.bus)}
+        for k in saved:
+            self.assertIn(rows[k]["source"], ("restored", "learned"), rows[k])
+        self.assertEqual(restarted.stop(), 0, restarted.read_log())
+
+    def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):
+        good = json.dumps({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
+                           "written_usec": 1, "offsets": [
+                               {"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided",
+                                "offset_m": 2610.0, "sd_m": 1.0, "n": 100, "source": "learned",
+                                "mismatch": False}]}, indent=1)
+        torn = good[:len(good) // 2]
+        with open(self.state_file, "w") as f:
+            f.write(torn)
+        daemon = self.start(LEARN_SPEED)
+        log = daemon.read_log()
+        warnings = [line for line in log.splitlines() if "corrupt" in line]
+        self.assertEqual(len(warnings), 1, log)
+        self.assertIn("warning:", warnings[0])
+        self.assertIn("truncated", warnings[0])
+        aside = glob.glob(self.state_file + ".corrupt-*")
+        self.assertEqual(len(aside), 1, os.listdir(self.state_dir))
+        self.assertRegex(aside[0], r"\.corrupt-\d{10}$")
+        self.assertIn(f"set aside as {aside[0]}", warnings[0])
+        self.assertEqual(harness.read_text(aside[0]), torn)
+        self.assertFalse(any(r["source"] == "restored" for r in offsets(self.bus)))
+        # ... and it runs on: fixes come, and what it learns is saved to a new, valid file.
+        rows = self.wait_for_learned_offsets(daemon, timeout=150)
+        self.wait_for_state_file({key(r) for r in rows if r["source"] in LEARNED})
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        self.assertEqual(harness.read_json(self.state_file)["version"], 1)
+        self.assertEqual(harness.read_text(aside[0]), torn)
+
+    def test_another_sites_offsets_are_ignored(self):
+        other = {"format": "rttloc-offsets", "version": 1, "site": "Hotel", "written_usec": 1,
+                 "offsets": [{"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided",
+                              "offset_m": 2610.0, "sd_m": 1.0, "n": 100, "source": "learned",
+                              "mismatch": False}]}
+        with open(self.state_file, "w") as f:
+            json.dump(other, f)
+        daemon = self.start(1)
+        self.assertIn("learned on site 'Hotel'", daemon.read_log())
+        self.assertFalse(any(r["source"] == "restored" for r in offsets(self.bus)))
+        self.assertEqual(os.listdir(self.state_dir), ["offsets.json"])
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+
+    def test_without_a_state_directory_nothing_is_written(self):
+        daemon = self.start(LEARN_SPEED, state_directory=False)
+        self.assertIn("not kept across restarts", daemon.read_log())
+        self.wait_for_learned_offsets(daemon, timeout=150)
+        time.sleep(2)  # two save intervals
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        self.assertEqual(os.listdir(self.state_dir), [])
+
+    def test_rttlocctl_offsets_says_why_it_cannot_answer(self):
+        absent = harness.ctl(self.bus, "offsets")
+        self.assertEqual(absent.returncode, 1)
+        self.assertRegex(absent.stderr, r"^rttlocctl: rttlocd is not running on .*\n$")
+        system_bus = harness.Bus("system")
+        try:
+            daemon = harness.Daemon(system_bus, ["--backend", "sim", "--site", self.site])
+            denied = harness.ctl(system_bus, "offsets", user="nobody")
+            self.assertEqual(denied.returncode, 1)
+            self.assertRegex(denied.stderr, r"^rttlocctl: access denied by .*policy")
+            self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        finally:
+            system_bus.close()
+
+
+if __name__ == "__main__":
+    unittest.main()
