@@ -7,6 +7,7 @@ offline tool), RTTLOC_SOURCE_DIR and RTTLOC_BUILD_DIR.
 """
 import atexit
 import ctypes
+import grp
 import json
 import os
 import shutil
@@ -64,6 +65,16 @@ signal.signal(signal.SIGTERM, lambda *_: (_cleanup(), os._exit(143)))
 
 def as_nobody(cmd):
     return ["setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups", "--"] + cmd
+
+
+def as_group_member(cmd, gid):
+    """`cmd` as uid nobody whose one supplementary group is `gid`: a member who is not root."""
+    return ["setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", f"--groups={gid}", "--"] + cmd
+
+
+def _free_gid():
+    used = {g.gr_gid for g in grp.getgrall()}
+    return next(gid for gid in range(64990, 60000, -1) if gid not in used)
 
 
 def spawn(cmd, stdout=None, stderr=None, env=None):
@@ -133,10 +144,35 @@ class Bus:
     """A private dbus-daemon on a socket in a fresh folder that every user can reach.
 
     kind "system": the system bus's default policy plus the shipped org.rttloc.Locator1.conf, as
-    installed; kind "session": everything allowed."""
+    installed; kind "session": everything allowed.
 
-    def __init__(self, kind="system"):
+    rttloc_group: the shipped policy's group rttloc must exist for dbus-daemon to apply it. When
+    the machine has none, the bus runs in its own mount namespace whose /etc/group is a copy with
+    a throwaway rttloc group added (the machine's files stay untouched); `rttloc_gid` is its gid,
+    None (with `rttloc_note` saying why) when that cannot be done."""
+
+    def __init__(self, kind="system", rttloc_group=False):
         self.dir = tempfile.mkdtemp(prefix="rttloc-bus-")
+        self.rttloc_gid = None
+        self.rttloc_note = "not asked for"
+        prefix = []
+        if rttloc_group:
+            try:
+                self.rttloc_gid = grp.getgrnam("rttloc").gr_gid
+                self.rttloc_note = "the machine's group rttloc"
+            except KeyError:
+                if os.geteuid() != 0 or run(["unshare", "--mount", "true"]).returncode != 0:
+                    self.rttloc_note = "no group rttloc, and no private mount namespace for one"
+                else:
+                    self.rttloc_gid = _free_gid()
+                    self.rttloc_note = f"a private group rttloc ({self.rttloc_gid})"
+                    group_file = os.path.join(self.dir, "group")
+                    shutil.copyfile("/etc/group", group_file)
+                    with open(group_file, "a") as f:
+                        f.write(f"rttloc:x:{self.rttloc_gid}:\n")
+                    os.chmod(group_file, 0o644)
+                    prefix = ["unshare", "--mount", "--propagation", "private", "sh", "-c",
+                              'mount --bind "$0" /etc/group && exec "$@"', group_file]
         os.chmod(self.dir, 0o755)
         socket_path = os.path.join(self.dir, "bus")
         self.address = "unix:path=" + socket_path
@@ -158,7 +194,8 @@ class Bus:
 </busconfig>
 """)
         self.log = open(os.path.join(self.dir, "dbus-daemon.log"), "w")
-        self.proc = spawn(["dbus-daemon", "--nofork", "--nopidfile", f"--config-file={config}"],
+        self.proc = spawn(prefix + ["dbus-daemon", "--nofork", "--nopidfile",
+                                    f"--config-file={config}"],
                           stdout=self.log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 10
         while not os.path.exists(socket_path):

@@ -3,7 +3,7 @@
 on another walk), on a private bus with the system bus's policy and the shipped
 org.rttloc.Locator1.conf. Clients we did not write read it: busctl, gdbus and python3-dbus. The
 fixes are checked against the recording's truth and their signals against its rate; the policy is
-checked for an unprivileged uid and for root."""
+checked for an unprivileged uid, for a member of group rttloc and for root."""
 import json
 import math
 import os
@@ -73,7 +73,7 @@ class ReplayVenueTest(unittest.TestCase):
             # rtt-walks' range errors are strongly correlated from epoch to epoch: tempered evidence
             # keeps the reported accuracy honest on it (docs/daemon.md, "Accuracy").
             f.write("[Model]\nEvidenceExponent=0.1\n")
-        cls.bus = harness.Bus("system")
+        cls.bus = harness.Bus("system", rttloc_group=True)
         cls.daemon = harness.Daemon(cls.bus, [
             "--config", cls.config, "--backend", "replay", "--replay", cls.replay,
             "--site", cls.venue.calibrated_site, "--speed", str(SPEED)])
@@ -252,6 +252,78 @@ class ReplayVenueTest(unittest.TestCase):
         allowed = harness.ctl(self.bus, "position", "--json")
         self.assertEqual(allowed.returncode, 0, allowed.stderr)
         self.assertIn("Accuracy", json.loads(allowed.stdout))
+
+    def ap_path(self):
+        connection = self.bus.connect()
+        managed = connection.get_object(harness.BUS_NAME, harness.ROOT).GetManagedObjects(
+            dbus_interface="org.freedesktop.DBus.ObjectManager")
+        connection.close()
+        return next(str(p) for p, ifaces in managed.items() if harness.AP_IFACE in ifaces)
+
+    def test_an_unprivileged_uid_is_denied_the_access_points(self):
+        ap_path = self.ap_path()
+        denied = self.busctl("get-property", harness.BUS_NAME, ap_path, harness.AP_IFACE,
+                             "LastRangeMeters", user="nobody")
+        self.assertNotEqual(denied.returncode, 0)
+        self.assertIn("Access denied", denied.stderr)
+        denied = self.busctl("call", harness.BUS_NAME, harness.ROOT,
+                             "org.freedesktop.DBus.ObjectManager", "GetManagedObjects",
+                             user="nobody")
+        self.assertNotEqual(denied.returncode, 0)
+        self.assertIn("Access denied", denied.stderr)
+        denied = harness.ctl(self.bus, "aps", user="nobody")
+        self.assertEqual(denied.returncode, 1)
+        self.assertEqual(len(denied.stderr.strip().splitlines()), 1, denied.stderr)
+        self.assertIn("access denied", denied.stderr)
+        self.assertEqual(denied.stdout, "")
+
+    def test_a_member_of_group_rttloc_reads_the_position_and_the_access_points(self):
+        gid = self.bus.rttloc_gid
+        if gid is None:
+            self.skipTest(self.bus.rttloc_note)
+        print(f"\ngroup rttloc: {self.bus.rttloc_note}", file=sys.stderr)
+
+        def member(cmd):
+            return harness.run(harness.as_group_member(cmd, gid), timeout=20)
+
+        busctl = ["busctl", f"--address={self.bus.address}", "--json=short"]
+        ctl = [harness.RTTLOCCTL, "--bus", self.bus.address]
+        result = member(busctl + ["get-property", harness.BUS_NAME, harness.POSITION,
+                                  harness.POSITION_IFACE, "X"])
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertEqual(json.loads(result.stdout)["type"], "d")
+        result = member(ctl + ["position", "--json"])
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn("Accuracy", json.loads(result.stdout))
+        ap_path = self.ap_path()
+        result = member(busctl + ["get-property", harness.BUS_NAME, ap_path, harness.AP_IFACE,
+                                  "Address"])
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertRegex(json.loads(result.stdout)["data"], r"^([0-9a-f]{2}:){5}[0-9a-f]{2}$")
+        result = member(busctl + ["call", harness.BUS_NAME, harness.ROOT,
+                                  "org.freedesktop.DBus.ObjectManager", "GetManagedObjects"])
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn(harness.AP_IFACE, result.stdout)
+        result = member(ctl + ["aps"])
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn("responding", result.stdout)
+        # The Updated signals reach members too.
+        listener = ("import dbus, dbus.mainloop.glib, sys\n"
+                    "from gi.repository import GLib\n"
+                    "dbus.mainloop.glib.DBusGMainLoop(set_as_default=True)\n"
+                    "c = dbus.bus.BusConnection(sys.argv[1]); n = [0]\n"
+                    "c.add_signal_receiver(lambda *a: n.__setitem__(0, n[0] + 1),"
+                    " signal_name='Updated', path='/org/rttloc/Locator1/Position')\n"
+                    "l = GLib.MainLoop(); GLib.timeout_add(2000, l.quit); l.run(); print(n[0])\n")
+        result = member([sys.executable, "-c", listener, self.bus.address])
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertGreater(int(result.stdout), 5)
+        # Membership reads; changing state stays for root and rttlocd's user (the daemon checks).
+        result = member(["gdbus", "call", "--address", self.bus.address, "--dest",
+                         harness.BUS_NAME, "--object-path", harness.ROOT, "--method",
+                         harness.MANAGER_IFACE + ".Reload"])
+        self.assertNotEqual(result.returncode, 0)
+        self.assertIn("AccessDenied", result.stderr)
 
     def test_rttlocctl_draws_the_map(self):
         svg = os.path.join(self.venue.dir, "map.svg")
