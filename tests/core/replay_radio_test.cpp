@@ -21,8 +21,8 @@ RangeResult Success(const char* bssid, double dist_m, int freq_mhz = 5180) {
 
 Replay MakeReplay() {
   Replay replay;
-  replay.scans = {{0.0, {{Mac("00:00:00:00:00:01"), 5180, -50.0, "", true, 80}}},
-                  {3.0, {{Mac("00:00:00:00:00:02"), 5180, -60.0, "", true, 80}}}};
+  replay.scans = {{0.0, {{Mac("00:00:00:00:00:01"), 5180, -50.0, "", true, 80}}, {}},
+                  {3.0, {{Mac("00:00:00:00:00:02"), 5180, -60.0, "", true, 80}}, {}}};
   replay.ranges = {{0.5, {Success("00:00:00:00:00:01", 3.0), Success("00:00:00:00:00:02", 4.0)}},
                    {1.0, {Success("00:00:00:00:00:01", 3.1)}},
                    {1.5, {Success("00:00:00:00:00:02", 4.2)}}};
