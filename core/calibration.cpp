@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
+#include <tuple>
 
 #include "core/evaluation.h"
 #include "core/nelder_mead.h"
@@ -36,13 +38,21 @@ double Median(std::vector<double> values) {
   return PercentileOfSorted(values, 0.5);
 }
 
+constexpr double kOffsetSearchSpanM = 30.0;  // around the guess
+
 // Coarse scan then golden-section refinement: the likelihood may have side bumps from outliers.
+double MostLikelyOffset(const std::vector<const CalibrationSample*>& samples,
+                        const ObservationModel& model, double guess_m) {
+  auto nll = [&](double offset) { return NegativeLogLikelihood(samples, model, offset); };
+  return MinimizeScan(nll, guess_m - kOffsetSearchSpanM, guess_m + kOffsetSearchSpanM, 0.25);
+}
+
 OffsetFit FitOneOffset(const std::vector<const CalibrationSample*>& samples,
                        const ObservationModel& model, double guess_m) {
   auto nll = [&](double offset) { return NegativeLogLikelihood(samples, model, offset); };
-  const double span_m = 30.0;
+  const double span_m = kOffsetSearchSpanM;
   OffsetFit fit;
-  fit.offset_m = MinimizeScan(nll, guess_m - span_m, guess_m + span_m, 0.25);
+  fit.offset_m = MostLikelyOffset(samples, model, guess_m);
   fit.n = samples.size();
   const double minimum = nll(fit.offset_m);
   // Profile interval: walk out in small steps until the log-likelihood has dropped by 1.92.
@@ -78,11 +88,19 @@ std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const
   for (const SiteAp& ap : site.aps) {
     for (const MacAddress& bssid : ap.bssids) aps[bssid] = &ap;
   }
+  std::map<std::tuple<long, long, long, int>, int> points;  // truth positions to the cm
+  auto point_of = [&](const TruthEvent& at) {
+    const auto cm = [](double v_m) { return std::lround(v_m * 100.0); };
+    const auto key = std::make_tuple(cm(at.position.x()), cm(at.position.y()),
+                                     cm(at.has_z ? at.position.z() : device_height_m), at.level);
+    return points.emplace(key, static_cast<int>(points.size())).first->second;
+  };
   for (const RangeEvent& event : replay.ranges) {
     const std::optional<TruthEvent> where = truth.TruthAt(event.t_s);
     if (!where) continue;
-    const Eigen::Vector3d device(where->position.x(), where->position.y(),
-                                 site.AbsoluteZ(where->level, device_height_m));
+    const Eigen::Vector3d device(
+        where->position.x(), where->position.y(),
+        site.AbsoluteZ(where->level, where->has_z ? where->position.z() : device_height_m));
     for (const RangeResult& result : event.results) {
       if (result.status != RangeStatus::kSuccess) continue;
       auto it = aps.find(result.bssid);
@@ -91,8 +109,11 @@ std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const
       const SiteAp& ap = *it->second;
       const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
                                  site.AbsoluteZ(ap.level, ap.position.z()));
-      samples.push_back(
-          {{result.bssid.oui(), *band, result.mode}, result.dist_m, (ap_m - device).norm(), group});
+      samples.push_back({{result.bssid.oui(), *band, result.mode},
+                         result.dist_m,
+                         (ap_m - device).norm(),
+                         group,
+                         point_of(*where)});
     }
   }
   return samples;
@@ -111,6 +132,70 @@ std::vector<OffsetFit> FitOffsets(const std::vector<CalibrationSample>& samples,
     fits.push_back(fit);
   }
   return fits;
+}
+
+std::vector<PointsNeeded> PointsToTolerance(const std::vector<CalibrationSample>& samples,
+                                            const ObservationModel& one_sided,
+                                            const ObservationModel& two_sided, double tolerance_m,
+                                            int orderings, uint64_t seed) {
+  std::vector<PointsNeeded> report;
+  uint64_t state = seed * 0x9e3779b97f4a7c15ull + 1;
+  auto next_random = [&state]() {  // splitmix64: the same orders on every platform
+    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  for (const auto& [group_key, group_samples] : GroupSamples(samples)) {
+    const auto& [group, key] = group_key;
+    const ObservationModel& model = key.mode == RangingMode::kOneSided ? one_sided : two_sided;
+    std::map<int, std::vector<const CalibrationSample*>> by_point;
+    for (const CalibrationSample* sample : group_samples) by_point[sample->point].push_back(sample);
+    std::vector<int> point_ids;
+    for (const auto& [point, unused] : by_point) point_ids.push_back(point);
+    const double guess_m = OffsetGuess(group_samples, key.mode);
+    const double all_m = MostLikelyOffset(group_samples, model, guess_m);
+    std::vector<size_t> schedule;
+    for (size_t k = 1; k < point_ids.size(); k = std::max(k + 1, k * 5 / 4)) schedule.push_back(k);
+    schedule.push_back(point_ids.size());
+
+    std::vector<size_t> needed;  // per order; 0 never settled
+    for (int order = 0; order < std::max(orderings, 1); ++order) {
+      for (size_t i = point_ids.size(); i > 1; --i) {
+        std::swap(point_ids[i - 1], point_ids[next_random() % i]);
+      }
+      size_t settled_at = 0;
+      std::vector<const CalibrationSample*> subset;
+      size_t taken = 0;
+      for (size_t k : schedule) {
+        for (; taken < k; ++taken) {
+          const auto& more = by_point[point_ids[taken]];
+          subset.insert(subset.end(), more.begin(), more.end());
+        }
+        // All of them are the reference by definition (a refit in another order may differ in
+        // the last bits).
+        const bool within =
+            k == point_ids.size() ||
+            std::fabs(MostLikelyOffset(subset, model, guess_m) - all_m) <= tolerance_m;
+        if (!within)
+          settled_at = 0;
+        else if (settled_at == 0)
+          settled_at = k;
+      }
+      needed.push_back(settled_at);
+    }
+    PointsNeeded entry;
+    entry.key = key;
+    entry.group = group;
+    entry.points = point_ids.size();
+    const bool all_settled = std::find(needed.begin(), needed.end(), 0) == needed.end();
+    std::sort(needed.begin(), needed.end(),
+              [](size_t a, size_t b) { return (a == 0 ? SIZE_MAX : a) < (b == 0 ? SIZE_MAX : b); });
+    entry.median_needed = needed[needed.size() / 2];
+    entry.worst_needed = all_settled ? needed.back() : 0;
+    report.push_back(entry);
+  }
+  return report;
 }
 
 std::vector<OffsetFit> MedianOffsets(const std::vector<CalibrationSample>& samples) {

@@ -6,6 +6,7 @@
 #ifndef RTTLOC_CORE_CALIBRATION_H_
 #define RTTLOC_CORE_CALIBRATION_H_
 
+#include <cstdint>
 #include <vector>
 
 #include "core/observation_model.h"
@@ -20,9 +21,12 @@ struct CalibrationSample {
   double measured_m = 0.0;  // raw reported range, offset included
   double distance_m = 0.0;  // true 3-D distance from the device to the AP
   int group = 0;            // which site a sample comes from: offsets are fitted per group
+  int point = 0;            // which truth position (known point) of its replay it was taken at
 };
 
-// One sample per successful result of `replay` at a time its truth lines cover.
+// One sample per successful result of `replay` at a time its truth lines cover; the device is at
+// the truth's height, or `device_height_m` above the floor where the truth gives none. Samples
+// taken at one truth position share a `point` number (the survey's known points).
 std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const Replay& replay,
                                                          double device_height_m, int group = 0);
 
@@ -41,6 +45,24 @@ struct OffsetFit {
 std::vector<OffsetFit> FitOffsets(const std::vector<CalibrationSample>& samples,
                                   const ObservationModel& one_sided,
                                   const ObservationModel& two_sided);
+
+// How many known points a survey needs before the offset of a (group, key) stays within
+// `tolerance_m` of the fit from all its points: over `orderings` random orders of the points, the
+// offset is refitted from the first k points (k on a roughly geometric schedule) and `needed` is
+// the first k after which every refit stays within the tolerance; the median over orders is
+// reported. Without the true offsets this measures convergence, not bias.
+struct PointsNeeded {
+  OffsetKey key;
+  int group = 0;
+  size_t points = 0;         // distinct points with samples of the key
+  size_t median_needed = 0;  // 0 if the orders never settled within the tolerance
+  size_t worst_needed = 0;   // 0 if some order never settled
+};
+std::vector<PointsNeeded> PointsToTolerance(const std::vector<CalibrationSample>& samples,
+                                            const ObservationModel& one_sided,
+                                            const ObservationModel& two_sided,
+                                            double tolerance_m = 1.0, int orderings = 20,
+                                            uint64_t seed = 1);
 
 // The classic calibration a least-squares user does: the median of (range - distance) per
 // (group, key), which makes the median residual zero (for one-sided ranges this still leaves the

@@ -98,6 +98,7 @@ std::optional<TruthEvent> TruthTrack::TruthAt(double t_s) const {
     TruthEvent truth;
     truth.t_s = t_s;
     truth.level = before->level;
+    truth.has_z = before->has_z && after->has_z;
     truth.position = before->position + f * (after->position - before->position);
     return truth;
   }

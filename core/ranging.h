@@ -65,6 +65,7 @@ struct TruthEvent {
   double t_s = 0.0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // z is height above the level's floor
   int level = 0;
+  bool has_z = false;  // z was given; otherwise the device is at its usual height
 };
 
 // A ranging request: the targets and how to range them.

@@ -21,8 +21,8 @@ Result<MacAddress> ReadBssid(JsonObjectReader& reader) {
 Result<int> ReadPositiveInt(JsonObjectReader& reader, std::string_view key, int max) {
   RTTLOC_ASSIGN_OR_RETURN(int64_t value, reader.RequiredInt(key));
   if (value <= 0 || value > max) {
-    return JsonError(reader.PathOf(key), "want 1.." + std::to_string(max) + ", got " +
-                                             std::to_string(value));
+    return JsonError(reader.PathOf(key),
+                     "want 1.." + std::to_string(max) + ", got " + std::to_string(value));
   }
   return static_cast<int>(value);
 }
@@ -51,7 +51,8 @@ Result<ScanEvent> ParseScan(JsonObjectReader& line, double t_s) {
     item.ftm_responder = ftm.value_or(false);
     RTTLOC_ASSIGN_OR_RETURN(auto bw, reader.OptionalInt("bw_mhz"));
     item.bw_mhz = static_cast<int>(bw.value_or(20));
-    if (item.bw_mhz <= 0 || item.bw_mhz > 320) return JsonError(reader.PathOf("bw_mhz"), "want 1..320");
+    if (item.bw_mhz <= 0 || item.bw_mhz > 320)
+      return JsonError(reader.PathOf("bw_mhz"), "want 1..320");
     RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
     event.bss.push_back(std::move(item));
   }
@@ -122,6 +123,7 @@ Result<TruthEvent> ParseTruth(JsonObjectReader& line, double t_s) {
     event.position = Eigen::Vector3d(xy.x(), xy.y(), 0.0);
   } else {
     RTTLOC_ASSIGN_OR_RETURN(event.position, JsonVec3(*position, "position"));
+    event.has_z = true;
   }
   RTTLOC_ASSIGN_OR_RETURN(auto level, line.OptionalInt("level"));
   event.level = static_cast<int>(level.value_or(0));
@@ -152,8 +154,8 @@ Result<void> ParseEventLine(const Json& json, Replay& replay, double& last_t_s) 
   RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(json, ""));
   RTTLOC_ASSIGN_OR_RETURN(double t_s, reader.RequiredNumber("t"));
   if (t_s < last_t_s) {
-    return JsonError("t", "events out of order (t=" + std::to_string(t_s) + " after t=" +
-                              std::to_string(last_t_s) + ")");
+    return JsonError("t", "events out of order (t=" + std::to_string(t_s) +
+                              " after t=" + std::to_string(last_t_s) + ")");
   }
   last_t_s = t_s;
   RTTLOC_ASSIGN_OR_RETURN(std::string type, reader.RequiredString("type"));
@@ -274,9 +276,11 @@ void ReplayWriter::Write(const RangeEvent& event) {
 }
 
 void ReplayWriter::Write(const TruthEvent& event) {
-  Json position = Json::array(
-      {Round(event.position.x(), 1e3), Round(event.position.y(), 1e3), Round(event.position.z(), 1e3)});
-  out_ << Json{{"t", Round(event.t_s, 1e6)}, {"type", "truth"}, {"position", position},
+  Json position = Json::array({Round(event.position.x(), 1e3), Round(event.position.y(), 1e3)});
+  if (event.has_z) position.push_back(Round(event.position.z(), 1e3));
+  out_ << Json{{"t", Round(event.t_s, 1e6)},
+               {"type", "truth"},
+               {"position", position},
                {"level", event.level}}
               .dump()
        << '\n';

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@ struct CalibrateArgs {
   bool model = false;
   std::string estimator = "model";
   bool json = false;
+  double points_tolerance_m = 0.0;  // 0: no points-needed report
 };
 
 int Fail(const std::string& message) {
@@ -31,14 +33,28 @@ int Fail(const std::string& message) {
   return 1;
 }
 
-nlohmann::json OffsetJson(const core::OffsetFit& fit, const std::string& site) {
+std::optional<double> SiteOffset(const core::Site& site, const core::OffsetKey& key) {
+  for (const core::OffsetEntry& entry : site.offsets) {
+    if (entry.key == key) return entry.offset_m;
+  }
+  return std::nullopt;
+}
+
+nlohmann::json KeyJson(const core::OffsetKey& key, const std::string& site) {
   return {{"site", site},
-          {"oui", fit.key.oui.ToString()},
-          {"band", std::string(core::SubBandName(fit.key.band))},
-          {"mode", std::string(core::RangingModeName(fit.key.mode))},
-          {"offset_m", fit.offset_m},
-          {"ci95_m", {fit.ci95_low_m, fit.ci95_high_m}},
-          {"n", fit.n}};
+          {"oui", key.oui.ToString()},
+          {"band", std::string(core::SubBandName(key.band))},
+          {"mode", std::string(core::RangingModeName(key.mode))}};
+}
+
+// With the site's own offset for the key, if it has one (a simulated site's are the truth).
+nlohmann::json OffsetJson(const core::OffsetFit& fit, const core::Site& site) {
+  nlohmann::json json = KeyJson(fit.key, site.name);
+  json["offset_m"] = fit.offset_m;
+  json["ci95_m"] = {fit.ci95_low_m, fit.ci95_high_m};
+  json["n"] = fit.n;
+  if (auto given = SiteOffset(site, fit.key)) json["site_offset_m"] = *given;
+  return json;
 }
 
 int Run(const CalibrateArgs& args) {
@@ -100,8 +116,22 @@ int Run(const CalibrateArgs& args) {
                                  : core::FitOffsets(samples, one_sided_model, two_sided_model);
   nlohmann::json offset_list = nlohmann::json::array();
   for (const core::OffsetFit& fit : offsets)
-    offset_list.push_back(OffsetJson(fit, sites[fit.group].name));
+    offset_list.push_back(OffsetJson(fit, sites[fit.group]));
   out["offsets"] = offset_list;
+  std::vector<core::PointsNeeded> needed;
+  if (args.points_tolerance_m > 0.0) {
+    needed =
+        core::PointsToTolerance(samples, one_sided_model, two_sided_model, args.points_tolerance_m);
+    nlohmann::json list = nlohmann::json::array();
+    for (const core::PointsNeeded& entry : needed) {
+      nlohmann::json json = KeyJson(entry.key, sites[entry.group].name);
+      json["points"] = entry.points;
+      json["median_needed"] = entry.median_needed;
+      json["worst_needed"] = entry.worst_needed;
+      list.push_back(json);
+    }
+    out["points_needed"] = {{"tolerance_m", args.points_tolerance_m}, {"keys", list}};
+  }
 
   if (args.json) {
     std::printf("%s\n", out.dump(1).c_str());
@@ -116,14 +146,31 @@ int Run(const CalibrateArgs& args) {
         std::printf("%s=%.4g\n", key, out["two_sided_model"][key].get<double>());
       }
     }
-    std::printf("%-20s %-9s %-8s %-10s %10s %21s %8s\n", "site", "oui", "band", "mode", "offset_m",
-                "95% interval", "ranges");
+    std::printf("%-20s %-9s %-8s %-10s %10s %21s %8s %10s\n", "site", "oui", "band", "mode",
+                "offset_m", "95% interval", "ranges", "site's");
     for (const core::OffsetFit& fit : offsets) {
-      std::printf("%-20s %-9s %-8s %-10s %10.3f [%9.3f, %9.3f] %8zu\n",
-                  sites[fit.group].name.c_str(), fit.key.oui.ToString().c_str(),
-                  std::string(core::SubBandName(fit.key.band)).c_str(),
-                  std::string(core::RangingModeName(fit.key.mode)).c_str(), fit.offset_m,
-                  fit.ci95_low_m, fit.ci95_high_m, fit.n);
+      const auto given = SiteOffset(sites[fit.group], fit.key);
+      std::printf(
+          "%-20s %-9s %-8s %-10s %10.3f [%9.3f, %9.3f] %8zu %10s\n", sites[fit.group].name.c_str(),
+          fit.key.oui.ToString().c_str(), std::string(core::SubBandName(fit.key.band)).c_str(),
+          std::string(core::RangingModeName(fit.key.mode)).c_str(), fit.offset_m, fit.ci95_low_m,
+          fit.ci95_high_m, fit.n, given ? std::to_string(*given).substr(0, 10).c_str() : "-");
+    }
+    if (!needed.empty()) {
+      std::printf(
+          "\n# known points needed to stay within +-%.2f m of the all-points offset "
+          "(20 random orders)\n",
+          args.points_tolerance_m);
+      std::printf("%-20s %-9s %-8s %-10s %7s %7s %7s\n", "site", "oui", "band", "mode", "points",
+                  "median", "worst");
+      for (const core::PointsNeeded& entry : needed) {
+        auto count = [](size_t n) { return n == 0 ? std::string("never") : std::to_string(n); };
+        std::printf("%-20s %-9s %-8s %-10s %7zu %7s %7s\n", sites[entry.group].name.c_str(),
+                    entry.key.oui.ToString().c_str(),
+                    std::string(core::SubBandName(entry.key.band)).c_str(),
+                    std::string(core::RangingModeName(entry.key.mode)).c_str(), entry.points,
+                    count(entry.median_needed).c_str(), count(entry.worst_needed).c_str());
+      }
     }
   }
   if (!args.out.empty()) {
@@ -164,6 +211,11 @@ void RegisterCalibrate(CLI::App& app) {
       ->check(CLI::IsMember({"model", "median"}));
   command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
   command->add_flag("--json", args->json, "print JSON instead of tables");
+  command
+      ->add_option("--points-needed", args->points_tolerance_m,
+                   "also report how many known points each offset needed to stay within this "
+                   "many metres of the fit from all of them")
+      ->check(CLI::PositiveNumber);
   command->callback([args]() { CommandStatus() = Run(*args); });
 }
 

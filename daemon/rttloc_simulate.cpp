@@ -31,6 +31,9 @@ struct SimulateOptions {
   int bw_mhz = 20;
   int burst_size = 2;
   bool stats = false;
+  int survey_points = 0;  // 0: no known-point survey
+  bool ap_to_ap = false;
+  double dwell_s = 10.0;
 };
 
 void PrintStats(const core::Site& truth_site, const std::string& text, const std::string& name,
@@ -61,7 +64,14 @@ int RunSimulate(const SimulateOptions& options) {
   auto mode = core::ParseRangingMode(options.mode);
   if (!mode) return fail("--mode: " + mode.error().message);
   if (!(options.seconds > 0.0)) return fail("--seconds: want a positive number");
-  if (options.walks < 1 || options.walks > 1000) return fail("--walks: want 1..1000");
+  const bool surveying = options.survey_points > 0 || options.ap_to_ap;
+  if (options.walks < (surveying ? 0 : 1) || options.walks > 1000) {
+    return fail(surveying ? "--walks: want 0..1000" : "--walks: want 1..1000");
+  }
+  if (options.survey_points < 0) return fail("--survey: want a number of known points");
+  if (!(options.dwell_s >= 0.25 && options.dwell_s <= 3600.0)) {
+    return fail("--dwell: want 0.25..3600 s");
+  }
   core::ScenarioOptions scenario_options;
   scenario_options.bw_mhz = options.bw_mhz;
   auto scenario = core::MakeScenario(options.scenario, scenario_options);
@@ -85,26 +95,44 @@ int RunSimulate(const SimulateOptions& options) {
 
   const core::Site truth_site = scenario->site;
   const core::SimWorld world(std::move(*scenario), options.seed);
-  for (int walk = 1; walk <= options.walks; ++walk) {
-    core::DenseReplayOptions replay_options;
-    replay_options.seed = options.seed;
-    replay_options.walk = walk;
-    replay_options.seconds = options.seconds;
-    replay_options.mode = *mode;
-    replay_options.burst_size = options.burst_size;
-    replay_options.site_file = site_name;
+  auto write = [&](const core::DenseReplayOptions& replay_options, const std::string& suffix) {
     std::ostringstream text;
     auto stats = core::WriteDenseReplay(world, replay_options, text);
     if (!stats) return fail(stats.error().ToString());
-    const std::string name = world.scenario().name + "-" + std::to_string(walk) + ".replay.jsonl";
+    const std::string name = world.scenario().name + "-" + suffix + ".replay.jsonl";
     const std::string content = text.str();
     if (auto written = core::WriteFileText(out_dir / name, content); !written) {
       return fail(written.error().ToString());
     }
     std::printf("wrote %s: %.0f s, %d scans, %d range events, %ld results, %.1f MB\n",
-                (out_dir / name).c_str(), options.seconds, stats->scans, stats->ranges,
-                stats->results, content.size() / 1e6);
+                (out_dir / name).c_str(), stats->ranges * replay_options.range_period_s,
+                stats->scans, stats->ranges, stats->results, content.size() / 1e6);
     if (options.stats) PrintStats(truth_site, content, name, *mode);
+    return 0;
+  };
+  core::DenseReplayOptions replay_options;
+  replay_options.seed = options.seed;
+  replay_options.seconds = options.seconds;
+  replay_options.mode = *mode;
+  replay_options.burst_size = options.burst_size;
+  replay_options.site_file = site_name;
+  for (int walk = 1; walk <= options.walks; ++walk) {
+    replay_options.walk = walk;
+    if (int status = write(replay_options, std::to_string(walk)); status != 0) return status;
+  }
+  if (options.survey_points > 0) {
+    core::DenseReplayOptions survey = replay_options;
+    survey.walk = 1001;  // its own noise stream, apart from the walks'
+    survey.stops = core::KnownPointStops(world.scenario(), options.survey_points, options.seed,
+                                         options.dwell_s);
+    const std::string suffix = "survey" + std::to_string(survey.stops.size());
+    if (int status = write(survey, suffix); status != 0) return status;
+  }
+  if (options.ap_to_ap) {
+    core::DenseReplayOptions survey = replay_options;
+    survey.walk = 1002;
+    survey.stops = core::ApStops(world.scenario(), options.dwell_s);
+    if (int status = write(survey, "ap-to-ap"); status != 0) return status;
   }
   return 0;
 }
@@ -128,6 +156,16 @@ void RegisterSimulate(CLI::App& app) {
   command->add_option("--bw-mhz", options->bw_mhz, "5 GHz AP bandwidth: 20, 40 or 80")
       ->capture_default_str();
   command->add_option("--burst-size", options->burst_size, "attempts per burst (1..31)")
+      ->capture_default_str();
+  command
+      ->add_option("--survey", options->survey_points,
+                   "also write <scenario>-surveyN.replay.jsonl: the device held at N known "
+                   "points chosen at random by the seed")
+      ->capture_default_str();
+  command->add_flag("--ap-to-ap", options->ap_to_ap,
+                    "also write <scenario>-ap-to-ap.replay.jsonl: the device held at each AP in "
+                    "turn, ranging to the others");
+  command->add_option("--dwell", options->dwell_s, "seconds at each survey stop")
       ->capture_default_str();
   command->add_flag("--stats", options->stats,
                     "print range statistics by distance against Horn 2022 eq. 2-3");

@@ -451,6 +451,7 @@ Replay MakeReplay(const std::vector<Epoch>& epochs, const std::string& site_file
     truth.t_s = epoch.t_s;
     truth.position = Eigen::Vector3d(epoch.truth.x(), epoch.truth.y(), options.device_height_m);
     truth.level = 0;
+    truth.has_z = true;
     replay.truth.push_back(truth);
   }
   return replay;

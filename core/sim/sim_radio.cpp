@@ -158,6 +158,7 @@ std::optional<TruthEvent> SimRadio::TruthAt(double t_s) const {
   truth.t_s = t_s;
   truth.position = {xy.x(), xy.y(), world_.scenario().device_height_m};
   truth.level = world_.scenario().level;
+  truth.has_z = true;
   return truth;
 }
 

@@ -53,13 +53,18 @@ Eigen::Vector3d SimWorld::DevicePosition(const Eigen::Vector2d& xy) const {
 }
 
 LinkState SimWorld::Link(int ap, int radio, const Eigen::Vector2d& xy) const {
+  return Link(ap, radio, DevicePosition(xy));
+}
+
+LinkState SimWorld::Link(int ap, int radio, const Eigen::Vector3d& device) const {
+  const Eigen::Vector2d xy = device.head<2>();
   const SiteAp& site_ap = scenario_.site.aps[ap];
   const ApRadio& ap_radio = scenario_.aps[ap].radios[radio];
   const Propagation& propagation = scenario_.propagation;
   const Eigen::Vector3d ap_position(site_ap.position.x(), site_ap.position.y(),
                                     scenario_.site.AbsoluteZ(site_ap.level, site_ap.position.z()));
   LinkState link;
-  link.distance_m = (ap_position - DevicePosition(xy)).norm();
+  link.distance_m = (ap_position - device).norm();
   const Crossings crossings = obstacles_.Cross(site_ap.position.head<2>(), xy);
   double loss_db = 0.0;
   for (size_t kind = 0; kind < crossings.obstacle_edges.size(); ++kind) {

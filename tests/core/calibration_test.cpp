@@ -166,5 +166,49 @@ TEST(CalibrationTest, SamplesUseTruthAndThe3dDistance) {
   EXPECT_NEAR(samples[0].distance_m, std::sqrt(4.0 + 16.0 + 5.5 * 5.5), 1e-9);
 }
 
+TEST(CalibrationTest, ATruthHeightIsUsedAndSamplesAtOnePositionShareAPoint) {
+  Site site = testing::OpenSite(20, 20);
+  site.aps = {testing::MakeAp("a", 3, 4, 6.5, {"a0:b1:c2:00:00:01"})};
+  Replay replay;
+  TruthEvent at_ap_height{0.0, {0, 0, 6.5}, 0, true};
+  TruthEvent later = at_ap_height;
+  later.t_s = 1.0;
+  TruthEvent elsewhere{2.0, {5, 4, 0}, 0, false};  // no z: the device height
+  replay.truth = {at_ap_height, later, elsewhere};
+  RangeResult result;
+  result.bssid = site.aps[0].bssids[0];
+  result.status = RangeStatus::kSuccess;
+  result.mode = RangingMode::kOneSided;
+  result.freq_mhz = 5200;
+  result.dist_m = 2620.0;
+  replay.ranges = {{0.0, {result}}, {1.0, {result}}, {2.0, {result}}};
+  const auto samples = CollectCalibrationSamples(site, replay, 1.5);
+  ASSERT_EQ(samples.size(), 3u);
+  EXPECT_NEAR(samples[0].distance_m, 5.0, 1e-9);
+  EXPECT_NEAR(samples[2].distance_m, std::sqrt(4.0 + 25.0), 1e-9);
+  EXPECT_EQ(samples[0].point, samples[1].point);
+  EXPECT_NE(samples[0].point, samples[2].point);
+}
+
+TEST(CalibrationTest, PointsNeededGrowWithTheToleranceTightening) {
+  const OneSidedModel one_sided{OneSidedModelParams{}};
+  const TwoSidedRatioModel two_sided{TwoSidedModelParams{}};
+  auto samples = Draw(one_sided, kOneSided, 2600.0, 1600, 9);
+  for (size_t i = 0; i < samples.size(); ++i) samples[i].point = static_cast<int>(i % 40);
+  auto needed = [&](double tolerance_m) {
+    const auto report = PointsToTolerance(samples, one_sided, two_sided, tolerance_m, 10, 3);
+    EXPECT_EQ(report.size(), 1u);
+    EXPECT_EQ(report[0].points, 40u);
+    return report[0];
+  };
+  const PointsNeeded loose = needed(1000.0), medium = needed(1.0), exact = needed(1e-9);
+  EXPECT_EQ(loose.median_needed, 1u);
+  EXPECT_EQ(loose.worst_needed, 1u);
+  EXPECT_GT(medium.median_needed, 1u);
+  EXPECT_LT(medium.median_needed, 40u);
+  EXPECT_GE(medium.worst_needed, medium.median_needed);
+  EXPECT_EQ(exact.median_needed, 40u);  // only all of them give the all-points fit
+}
+
 }  // namespace
 }  // namespace rttloc::core

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -194,6 +195,58 @@ TEST(SimDenseReplayTest, RejectsBadOptions) {
   auto result = WriteDenseReplay(world, options, out);
   ASSERT_FALSE(result.has_value());
   EXPECT_EQ(result.error().code, ErrorCode::kInvalidArgument);
+}
+
+TEST(SimDenseReplayTest, KnownPointStopsAreDistinctKnownPointsChosenBySeed) {
+  const Scenario scenario = MakeBoxStore();
+  const auto stops = KnownPointStops(scenario, 20, 7, 3.0);
+  ASSERT_EQ(stops.size(), 20u);
+  std::set<std::pair<double, double>> seen;
+  for (const SurveyStop& stop : stops) {
+    EXPECT_TRUE(seen.insert({stop.xy.x(), stop.xy.y()}).second);
+    EXPECT_EQ(stop.at_ap, -1);
+    EXPECT_DOUBLE_EQ(stop.dwell_s, 3.0);
+    EXPECT_DOUBLE_EQ(stop.height_m, scenario.device_height_m);
+    bool known = false;
+    for (const KnownPoint& point : scenario.site.known_points) known |= point.position == stop.xy;
+    EXPECT_TRUE(known);
+  }
+  const auto again = KnownPointStops(scenario, 20, 7, 3.0);
+  const auto other = KnownPointStops(scenario, 20, 8, 3.0);
+  bool same = true, differs = false;
+  for (size_t i = 0; i < stops.size(); ++i) {
+    same &= again[i].xy == stops[i].xy;
+    differs |= other[i].xy != stops[i].xy;
+  }
+  EXPECT_TRUE(same);
+  EXPECT_TRUE(differs);
+  EXPECT_EQ(KnownPointStops(scenario, 100000, 1, 1.0).size(), scenario.site.known_points.size());
+}
+
+TEST(SimDenseReplayTest, ASurveyHoldsTheDeviceAtEachStopAndNeverRangesTheApItStandsAt) {
+  const SimWorld world(MakeBoxStore(), 1);
+  DenseReplayOptions options = Options(1.0);
+  options.stops = ApStops(world.scenario(), 2.0);
+  ASSERT_EQ(options.stops.size(), world.scenario().site.aps.size());
+  auto replay = ParseReplay(Write(world, options), "boxstore-ap-to-ap.replay.jsonl");
+  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
+  ASSERT_EQ(replay->ranges.size(), 8 * options.stops.size());  // 2 s at 4 Hz each
+  size_t results = 0;
+  for (size_t k = 0; k < replay->ranges.size(); ++k) {
+    const SurveyStop& stop = options.stops[k / 8];
+    const SiteAp& at = world.scenario().site.aps[stop.at_ap];
+    EXPECT_EQ(replay->truth[k].position.head<2>(), stop.xy);
+    EXPECT_TRUE(replay->truth[k].has_z);
+    EXPECT_DOUBLE_EQ(replay->truth[k].position.z(), at.position.z());
+    for (const RangeResult& result : replay->ranges[k].results) {
+      EXPECT_EQ(std::find(at.bssids.begin(), at.bssids.end(), result.bssid), at.bssids.end());
+      ++results;
+    }
+  }
+  EXPECT_GT(results, 100u);
+  options.stops[3].dwell_s = 0.0;
+  std::ostringstream out;
+  EXPECT_FALSE(WriteDenseReplay(world, options, out).has_value());
 }
 
 }  // namespace
