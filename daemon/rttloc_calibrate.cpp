@@ -10,6 +10,7 @@
 
 #include "core/calibration.h"
 #include "core/replay.h"
+#include "core/replay_session.h"
 #include "core/site.h"
 #include "daemon/config.h"
 #include "daemon/rttloc_commands.h"
@@ -26,6 +27,7 @@ struct CalibrateArgs {
   std::string estimator = "model";
   bool json = false;
   double points_tolerance_m = 0.0;  // 0: no points-needed report
+  bool self = false;                // the filter's own fixes instead of the truth lines
 };
 
 int Fail(const std::string& message) {
@@ -57,6 +59,30 @@ nlohmann::json OffsetJson(const core::OffsetFit& fit, const core::Site& site) {
   return json;
 }
 
+// Without ground truth (Horn 2020's bootstrapping, one expectation-maximisation step): runs the
+// pipeline over the replay, offsets self-calibrating as in the daemon, and returns the replay with
+// its truth lines replaced by the fixes confident enough for the self-calibration to learn from.
+core::Result<core::Replay> WithOwnFixesAsTruth(const core::Site& site, core::Replay replay,
+                                               const Config& config) {
+  core::Replay input = replay;
+  input.truth.clear();
+  RTTLOC_ASSIGN_OR_RETURN(
+      auto session,
+      core::ReplaySession::Create(site, std::move(input), config.pipeline, config.locator));
+  session->RunToEnd();
+  replay.truth.clear();
+  const double max_accuracy_m = config.pipeline.self_calibration.max_fix_accuracy_m;
+  for (const core::ScoredFix& scored : session->fixes()) {
+    if (scored.fix.accuracy_m > max_accuracy_m) continue;
+    core::TruthEvent truth;
+    truth.t_s = scored.fix.t_s;
+    truth.position = Eigen::Vector3d(scored.fix.position_m.x(), scored.fix.position_m.y(), 0.0);
+    truth.level = scored.fix.level;
+    replay.truth.push_back(truth);
+  }
+  return replay;
+}
+
 int Run(const CalibrateArgs& args) {
   Config config;
   if (!args.config.empty()) {
@@ -74,7 +100,9 @@ int Run(const CalibrateArgs& args) {
     const std::string site_path =
         !args.site.empty() ? args.site : core::ReplaySitePath(*replay, path).string();
     if (site_path.empty()) return Fail(path + ": names no site; give --site");
-    if (replay->truth.empty()) return Fail(path + ": no truth lines to calibrate against");
+    if (!args.self && replay->truth.empty()) {
+      return Fail(path + ": no truth lines to calibrate against (or use --self)");
+    }
     auto found = std::find(site_paths.begin(), site_paths.end(), site_path);
     int group = static_cast<int>(found - site_paths.begin());
     if (found == site_paths.end()) {
@@ -82,6 +110,11 @@ int Run(const CalibrateArgs& args) {
       if (!site) return Fail(site.error().ToString());
       site_paths.push_back(site_path);
       sites.push_back(std::move(*site));
+    }
+    if (args.self) {
+      auto own = WithOwnFixesAsTruth(sites[group], std::move(*replay), config);
+      if (!own) return Fail(path + ": " + own.error().ToString());
+      *replay = std::move(*own);
     }
     auto more = core::CollectCalibrationSamples(sites[group], *replay,
                                                 config.pipeline.grid.device_height_m, group);
@@ -209,6 +242,9 @@ void RegisterCalibrate(CLI::App& app) {
                    "model: maximum likelihood under the observation model (for the grid); "
                    "median: median of range - distance (what least squares wants)")
       ->check(CLI::IsMember({"model", "median"}));
+  command->add_flag("--self", args->self,
+                    "no ground truth: run the filter (self-calibrating its offsets) and fit "
+                    "against its own confident fixes instead of the truth lines");
   command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
   command->add_flag("--json", args->json, "print JSON instead of tables");
   command

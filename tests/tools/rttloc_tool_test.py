@@ -72,6 +72,30 @@ with tempfile.TemporaryDirectory() as work:
           f"30 s of one-sided ranges fit the interior OUI's offsets within 1.5 m ({worst:.2f} m)")
     check(json.load(open(calibrated))["offsets"], "calibrate --out writes the offsets block")
 
+    blind = os.path.join(work, "blind")
+    run("simulate", "--scenario", "boxstore", "--out", blind, "--seconds", "30", "--no-offsets")
+    own = json.loads(run("calibrate", "--self", "--replay",
+                         os.path.join(blind, "boxstore-1.replay.jsonl"), "--json").stdout)
+    learned = {(o["oui"], o["band"], o["mode"]): o["offset_m"] for o in own["offsets"]}
+    blind_interior = [k for k in interior if k in learned]
+    blind_worst = max(abs(learned[k] - truth[k]) for k in blind_interior)
+    check(len(blind_interior) >= 3 and blind_worst < 3.0,
+          f"calibrate --self without truth or offsets gets the interior OUI within 3 m "
+          f"({blind_worst:.2f} m)")
+
+    survey = os.path.join(work, "survey")
+    run("simulate", "--scenario", "boxstore", "--out", survey, "--walks", "0", "--survey", "5",
+        "--dwell", "2", "--ap-to-ap")
+    points = json.loads(run("calibrate", "--replay",
+                            os.path.join(survey, "boxstore-survey5.replay.jsonl"), "--json",
+                            "--points-needed", "1").stdout)["points_needed"]
+    check(points["tolerance_m"] == 1 and points["keys"] and
+          all(1 <= k["median_needed"] <= k["points"] <= 5 for k in points["keys"]),
+          "a 5-point survey reports the points each offset needed")
+    check(os.path.exists(os.path.join(survey, "boxstore-ap-to-ap.replay.jsonl")) and
+          not os.path.exists(os.path.join(survey, "boxstore-1.replay.jsonl")),
+          "simulate --walks 0 --ap-to-ap writes the AP-to-AP survey only")
+
     venue = os.path.join(work, "lab")
     summary = run("import", "rtt-walks", os.path.join(DATA, "rtt-walks", "Laboratory"),
                   "--out", venue).stdout
