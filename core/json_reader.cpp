@@ -57,6 +57,13 @@ Result<Json> ParseJsonText(std::string_view text, const std::string& source) {
     const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
     return MakeError(ErrorCode::kParse, source + ": " + Position(text, e.byte > 0 ? e.byte - 1 : 0) +
                                             ": invalid JSON: " + detail);
+  } catch (const Json::exception& e) {
+    // Not only parse_error: a number beyond a double's range (1e999) is out_of_range.406.
+    const std::string what = e.what();
+    const size_t bracket = what.find("] ");
+    return MakeError(ErrorCode::kParse,
+                     source + ": invalid JSON: " +
+                         (bracket == std::string::npos ? what : what.substr(bracket + 2)));
   }
 }
 

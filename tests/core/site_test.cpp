@@ -100,6 +100,8 @@ TEST(SiteTest, RejectsBadInputNamingTheKey) {
   ExpectRejected("\"name\": \"Box store\"", "\"name\": \"Box store\", \"extra\": true",
                  {"extra", "unknown key"});
   ExpectRejected("\"position\": [5, 5]", "\"position\": [5, 5, 1]", {"known_points[0].position"});
+  // A number no double holds is an error value too, not an exception.
+  ExpectRejected("\"offset_m\": 2612.0", "\"offset_m\": 1e999", {"invalid JSON", "overflow"});
 }
 
 TEST(SiteTest, RejectsMalformedJsonWithLineAndColumn) {
