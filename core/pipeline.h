@@ -47,7 +47,7 @@ std::string_view RssiUseName(RssiUse use);  // "off", "unanswered", "all"
 Result<RssiUse> ParseRssiUse(std::string_view name);
 
 struct RssiOptions {
-  RssiUse use = RssiUse::kAll;
+  RssiUse use = RssiUse::kUnanswered;
   double max_age_s = 5.0;           // a scan level heard longer ago than this is stale
   double answered_within_s = 10.0;  // an AP with an FTM success this recent is answering
   RssiModelParams model;
