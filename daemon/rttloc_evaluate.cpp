@@ -74,6 +74,11 @@ int Run(const EvaluateArgs& args) {
   }
 
   std::vector<double> all_errors, all_updates;
+  // How often the truth lies within the reported 68% accuracy radius (ideally about 0.68).
+  size_t scored_fixes = 0, within_accuracy = 0;
+  auto fraction = [](size_t part, size_t whole) {
+    return whole == 0 ? nlohmann::json(nullptr) : nlohmann::json(double(part) / double(whole));
+  };
   nlohmann::json offsets = nlohmann::json::array();  // in use at the end of the last replay
   nlohmann::json per_replay = nlohmann::json::array();
   if (!args.json) {
@@ -109,6 +114,15 @@ int Run(const EvaluateArgs& args) {
                        (*session)->update_ms().end());
     nlohmann::json item = core::EvaluationJson(error_stats, update_stats);
     item["replay"] = path;
+    size_t replay_scored = 0, replay_within = 0;
+    for (const core::ScoredFix& scored : (*session)->fixes()) {
+      if (!scored.truth) continue;
+      ++replay_scored;
+      if (scored.error_m <= scored.fix.accuracy_m) ++replay_within;
+    }
+    scored_fixes += replay_scored;
+    within_accuracy += replay_within;
+    item["within_accuracy"] = fraction(replay_within, replay_scored);
     offsets = nlohmann::json::array();
     for (const core::LearnedOffset& offset : (*session)->pipeline().Offsets()) {
       offsets.push_back({{"oui", offset.key.oui.ToString()},
@@ -158,6 +172,7 @@ int Run(const EvaluateArgs& args) {
   if (args.json) {
     nlohmann::json out = core::EvaluationJson(total, total_updates);
     out["method"] = args.method;
+    out["within_accuracy"] = fraction(within_accuracy, scored_fixes);
     out["ftm"] = config.pipeline.ftm_enabled;
     out["rssi"] = std::string(core::RssiUseName(config.pipeline.rssi.use));
     out["replays"] = per_replay;
