@@ -94,7 +94,8 @@ Result<DenseReplayStats> WriteDenseReplay(const SimWorld& world, const DenseRepl
         const ApRadio& radio = scenario.aps[ap].radios[r];
         const auto sub_band = SubBandFromFrequency(radio.freq_mhz);
         if (!sub_band || IsDfs(*sub_band)) continue;
-        const LinkState link = world.Link(static_cast<int>(ap), static_cast<int>(r), here.device_m);
+        const LinkState link =
+            world.LinkFrom(static_cast<int>(ap), static_cast<int>(r), here.device_m);
         const BurstOutcome burst =
             world.Burst(link, options.mode, radio.bw_mhz, options.burst_size, range_rng);
         if (burst.successes == 0) continue;

@@ -53,10 +53,10 @@ Eigen::Vector3d SimWorld::DevicePosition(const Eigen::Vector2d& xy) const {
 }
 
 LinkState SimWorld::Link(int ap, int radio, const Eigen::Vector2d& xy) const {
-  return Link(ap, radio, DevicePosition(xy));
+  return LinkFrom(ap, radio, DevicePosition(xy));
 }
 
-LinkState SimWorld::Link(int ap, int radio, const Eigen::Vector3d& device) const {
+LinkState SimWorld::LinkFrom(int ap, int radio, const Eigen::Vector3d& device) const {
   const Eigen::Vector2d xy = device.head<2>();
   const SiteAp& site_ap = scenario_.site.aps[ap];
   const ApRadio& ap_radio = scenario_.aps[ap].radios[radio];

@@ -60,7 +60,7 @@ class SimWorld {
   LinkState Link(int ap, int radio, const Eigen::Vector2d& xy) const;
   // The same from anywhere (absolute height), e.g. an initiator placed at another AP. Crossings
   // are still counted in the plan: obstacles are taken to reach any height.
-  LinkState Link(int ap, int radio, const Eigen::Vector3d& device) const;
+  LinkState LinkFrom(int ap, int radio, const Eigen::Vector3d& device) const;
 
   double AttemptSuccessProbability(double rssi_dbm) const;
   double ScanDetectProbability(double rssi_dbm) const;
