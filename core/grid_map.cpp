@@ -107,4 +107,22 @@ void GridMap::CloseWallEdges(const Site& site) {
   }
 }
 
+std::vector<double> FreeCellDistanceHistogram(const GridMap& map, const Eigen::Vector3d& point_m,
+                                              double bin_m) {
+  std::vector<double> counts;
+  for (int level = 0; level < map.level_count(); ++level) {
+    for (int iy = 0; iy < map.ny(); ++iy) {
+      for (int ix = 0; ix < map.nx(); ++ix) {
+        if (!map.IsFree(map.Index(level, iy, ix))) continue;
+        const double d_m =
+            (Eigen::Vector3d(map.CellX(ix), map.CellY(iy), map.DeviceZ(level)) - point_m).norm();
+        const size_t bin = static_cast<size_t>(d_m / bin_m);
+        if (bin >= counts.size()) counts.resize(bin + 1, 0.0);
+        counts[bin] += 1.0;
+      }
+    }
+  }
+  return counts;
+}
+
 }  // namespace rttloc::core

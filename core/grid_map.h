@@ -74,6 +74,12 @@ class GridMap {
   size_t free_count_ = 0;
 };
 
+// How many free cells (at the device height of their level) lie at each distance from `point_m`
+// (absolute), in bins of `bin_m`: bin b counts distances in [b bin_m, (b + 1) bin_m). The
+// distribution of an AP's distance from a device that could be anywhere on the floor.
+std::vector<double> FreeCellDistanceHistogram(const GridMap& map, const Eigen::Vector3d& point_m,
+                                              double bin_m);
+
 }  // namespace rttloc::core
 
 #endif  // RTTLOC_CORE_GRID_MAP_H_

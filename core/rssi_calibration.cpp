@@ -53,22 +53,10 @@ std::optional<RssiCalibrator::P0InUse> RssiCalibrator::P0(int ap_index, BandFami
 const std::vector<double>& RssiCalibrator::DistanceWeights(int ap_index) {
   auto [it, inserted] = weights_.try_emplace(ap_index);
   if (!inserted) return it->second;
-  const Eigen::Vector3d& ap = ap_positions_m_[ap_index];
   std::vector<double>& weights = it->second;
+  weights = FreeCellDistanceHistogram(*map_, ap_positions_m_[ap_index], kDistanceBinM);
   double total = 0.0;
-  for (int level = 0; level < map_->level_count(); ++level) {
-    for (int iy = 0; iy < map_->ny(); ++iy) {
-      for (int ix = 0; ix < map_->nx(); ++ix) {
-        if (!map_->IsFree(map_->Index(level, iy, ix))) continue;
-        const double d =
-            (Eigen::Vector3d(map_->CellX(ix), map_->CellY(iy), map_->DeviceZ(level)) - ap).norm();
-        const size_t bin = static_cast<size_t>(d / kDistanceBinM);
-        if (bin >= weights.size()) weights.resize(bin + 1, 0.0);
-        weights[bin] += 1.0;
-        total += 1.0;
-      }
-    }
-  }
+  for (double w : weights) total += w;
   for (double& w : weights) w /= std::max(total, 1.0);
   return weights;
 }

@@ -111,21 +111,8 @@ std::optional<SelfCalibrator::OffsetInUse> SelfCalibrator::Offset(const OffsetKe
 const std::vector<float>& SelfCalibrator::FloorMixture(int ap_index, RangingMode mode) {
   auto [it, inserted] = mixtures_.try_emplace({ap_index, mode});
   if (!inserted) return it->second;
-  // Distances from every free cell (at the device height of its level) to the AP.
-  const Eigen::Vector3d& ap = ap_positions_m_[ap_index];
-  std::vector<double> weights;
-  for (int level = 0; level < map_->level_count(); ++level) {
-    for (int iy = 0; iy < map_->ny(); ++iy) {
-      for (int ix = 0; ix < map_->nx(); ++ix) {
-        if (!map_->IsFree(map_->Index(level, iy, ix))) continue;
-        const double d =
-            (Eigen::Vector3d(map_->CellX(ix), map_->CellY(iy), map_->DeviceZ(level)) - ap).norm();
-        const size_t bin = static_cast<size_t>(d / kDistanceBinM);
-        if (bin >= weights.size()) weights.resize(bin + 1, 0.0);
-        weights[bin] += 1.0;
-      }
-    }
-  }
+  const std::vector<double> weights =
+      FreeCellDistanceHistogram(*map_, ap_positions_m_[ap_index], kDistanceBinM);
   const ObservationModel& model = ModelFor(mode);
   const size_t count = static_cast<size_t>((kMixtureHighM - kMixtureLowM) / kMixtureStepM) + 1;
   std::vector<float>& mixture = it->second;

@@ -36,6 +36,23 @@ TEST(GridMapTest, ObstaclesBlockTheCellsWhoseCentreTheyCover) {
   EXPECT_TRUE(map->IsFree(map->Index(0, 2, 4)));
 }
 
+TEST(GridMapTest, FreeCellDistanceHistogramCountsEveryFreeCellOnceByItsDistance) {
+  Site site = OpenSite(4.0, 4.0);
+  site.obstacles.push_back({0, {{1.0, 1.0}, {2.0, 1.0}, {2.0, 3.0}, {1.0, 3.0}}, "shelf"});
+  auto map = GridMap::Build(site, GridOptions{});
+  ASSERT_TRUE(map.has_value());
+  // From above the centre of cell (0, 0), at the device height: that cell is at 0 m.
+  const Eigen::Vector3d point(0.25, 0.25, map->DeviceZ(0));
+  const std::vector<double> counts = FreeCellDistanceHistogram(*map, point, 1.0);
+  double total = 0.0;
+  for (double c : counts) total += c;
+  EXPECT_EQ(total, static_cast<double>(map->free_count()));
+  // Bin 0 (under 1 m): cells (0,0), (1,0), (0,1), (1,1) at 0, 0.5, 0.5, 0.71 m.
+  EXPECT_EQ(counts[0], 4.0);
+  // The farthest cell, (7, 7), is 4.95 m away.
+  EXPECT_EQ(counts.size(), 5u);
+}
+
 TEST(GridMapTest, WallsCloseTheEdgesTheyCross) {
   Site site = OpenSite(4.0, 4.0);
   site.walls.push_back({0, {2.0, 0.0}, {2.0, 4.0}});  // vertical wall at x = 2
