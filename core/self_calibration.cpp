@@ -68,7 +68,7 @@ Result<OffsetSource> ParseOffsetSource(std::string_view name) {
 SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
                                const SelfCalibrationOptions& options,
                                const ObservationModel& one_sided, const ObservationModel& two_sided)
-    : site_(&site), map_(&map), options_(options), one_sided_(&one_sided), two_sided_(&two_sided) {
+    : map_(&map), options_(options), one_sided_(&one_sided), two_sided_(&two_sided) {
   for (const SiteAp& ap : site.aps) {
     ap_positions_m_.emplace_back(ap.position.x(), ap.position.y(),
                                  site.AbsoluteZ(ap.level, ap.position.z()));

@@ -141,7 +141,6 @@ class SelfCalibrator {
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);
 
-  const Site* site_;
   const GridMap* map_;
   SelfCalibrationOptions options_;
   const ObservationModel* one_sided_;
