@@ -17,12 +17,8 @@ float RateVector::At(double distance_m) const {
 RateVector BuildRateVector(const ObservationModel& model, double y_m,
                            const Eigen::Vector3d& ap_position_m, double max_distance_m,
                            double step_m, double exponent, double offset_sd_m) {
-  RateVector rate;
-  rate.ap_position_m = ap_position_m;
-  rate.step_m = step_m;
-  const size_t count =
-      std::max<size_t>(2, static_cast<size_t>(std::ceil(max_distance_m / step_m)) + 2);
-  rate.values.resize(count);
+  RateVector rate = SizedRateVector(ap_position_m, max_distance_m, step_m);
+  const size_t count = rate.values.size();
   if (offset_sd_m > 0.0) {
     // Gauss-Hermite nodes and weights for the integral over a standard normal (weights sum to 1).
     static constexpr double kNodes[] = {
@@ -41,19 +37,32 @@ RateVector BuildRateVector(const ObservationModel& model, double y_m,
   } else {
     model.Tabulate(y_m, step_m, rate.values);
   }
-  const float peak = *std::max_element(rate.values.begin(), rate.values.end());
-  if (peak > 0.0f && std::isfinite(peak)) {
-    const float scale = 1.0f / peak;
-    if (exponent == 1.0) {
-      for (float& value : rate.values) value *= scale;
-    } else {
-      for (float& value : rate.values)
-        value = std::pow(value * scale, static_cast<float>(exponent));
-    }
-  } else {
-    std::fill(rate.values.begin(), rate.values.end(), 1.0f);  // no information
-  }
+  ScaleToPeak(rate, exponent);
   return rate;
+}
+
+RateVector SizedRateVector(const Eigen::Vector3d& ap_position_m, double max_distance_m,
+                           double step_m) {
+  RateVector rate;
+  rate.ap_position_m = ap_position_m;
+  rate.step_m = step_m;
+  rate.values.resize(
+      std::max<size_t>(2, static_cast<size_t>(std::ceil(max_distance_m / step_m)) + 2));
+  return rate;
+}
+
+void ScaleToPeak(RateVector& rate, double exponent) {
+  const float peak = *std::max_element(rate.values.begin(), rate.values.end());
+  if (!(peak > 0.0f && std::isfinite(peak))) {
+    std::fill(rate.values.begin(), rate.values.end(), 1.0f);  // no information
+    return;
+  }
+  const float scale = 1.0f / peak;
+  if (exponent == 1.0) {
+    for (float& value : rate.values) value *= scale;
+  } else {
+    for (float& value : rate.values) value = std::pow(value * scale, static_cast<float>(exponent));
+  }
 }
 
 }  // namespace rttloc::core

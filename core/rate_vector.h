@@ -30,6 +30,13 @@ RateVector BuildRateVector(const ObservationModel& model, double y_m,
                            const Eigen::Vector3d& ap_position_m, double max_distance_m,
                            double step_m, double exponent = 1.0, double offset_sd_m = 0.0);
 
+// The two halves every likelihood over distance shares (BuildRateVector, the RSSI model's): a
+// vector with room for [0, max_distance_m] and one step past it, and, once tabulated, the values
+// scaled to a peak of 1 and tempered by `exponent` (all 1, no information, if none is positive).
+RateVector SizedRateVector(const Eigen::Vector3d& ap_position_m, double max_distance_m,
+                           double step_m);
+void ScaleToPeak(RateVector& rate, double exponent);
+
 }  // namespace rttloc::core
 
 #endif  // RTTLOC_CORE_RATE_VECTOR_H_

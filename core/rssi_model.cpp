@@ -61,22 +61,9 @@ void RssiModel::Tabulate(double level_dbm, double p0_dbm, double p0_sd_db, doubl
 RateVector BuildRssiRateVector(const RssiModel& model, double level_dbm, double p0_dbm,
                                double p0_sd_db, const Eigen::Vector3d& ap_position_m,
                                double max_distance_m, double step_m, double exponent) {
-  RateVector rate;
-  rate.ap_position_m = ap_position_m;
-  rate.step_m = step_m;
-  const size_t count =
-      std::max<size_t>(2, static_cast<size_t>(std::ceil(max_distance_m / step_m)) + 2);
-  rate.values.resize(count);
+  RateVector rate = SizedRateVector(ap_position_m, max_distance_m, step_m);
   model.Tabulate(level_dbm, p0_dbm, p0_sd_db, step_m, rate.values);
-  const float peak = *std::max_element(rate.values.begin(), rate.values.end());
-  if (!(peak > 0.0f) || !std::isfinite(peak)) {
-    std::fill(rate.values.begin(), rate.values.end(), 1.0f);  // no information
-    return rate;
-  }
-  const float scale = 1.0f / peak;
-  for (float& value : rate.values) {
-    value = exponent == 1.0 ? value * scale : std::pow(value * scale, static_cast<float>(exponent));
-  }
+  ScaleToPeak(rate, exponent);
   return rate;
 }
 
