@@ -78,6 +78,10 @@ Result<void> PipelineOptions::Validate() const {
   if (!(rate_step_m >= 0.01 && rate_step_m <= 1.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "rate vector step must be 0.01..1 m");
   }
+  if (!(evidence_exponent > 0.0 && evidence_exponent <= 1.0) ||
+      !(two_sided_evidence_exponent > 0.0 && two_sided_evidence_exponent <= 1.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "evidence exponents must be in (0, 1]");
+  }
   if (burst_size < 1 || burst_size > 31) {
     return MakeError(ErrorCode::kInvalidArgument, "burst size must be 1..31");
   }
@@ -239,12 +243,13 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
     const Eigen::Vector3d ap_m = ApPosition(*record);
     const double corrected_m = result.dist_m - *offset;
     if (options_.method == PositionMethod::kGrid) {
-      const ObservationModel& model = result.mode == RangingMode::kOneSided
-                                          ? static_cast<const ObservationModel&>(one_sided_)
-                                          : two_sided_;
-      rates_.push_back(BuildRateVector(model, corrected_m, ap_m, MaxDistanceTo(ap_m),
-                                       options_.rate_step_m, options_.evidence_exponent,
-                                       in_use->sd_m));
+      const bool one_sided = result.mode == RangingMode::kOneSided;
+      const ObservationModel& model =
+          one_sided ? static_cast<const ObservationModel&>(one_sided_) : two_sided_;
+      rates_.push_back(BuildRateVector(
+          model, corrected_m, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m,
+          one_sided ? options_.evidence_exponent : options_.two_sided_evidence_exponent,
+          in_use->sd_m));
     } else {
       // Weights as a user would set them: the reported spread, floored at what the mode can do
       // (one-sided: the paper's sigma at that range).

@@ -62,8 +62,11 @@ struct PipelineOptions {
   SelectionOptions selection;
   OneSidedModelParams one_sided;
   TwoSidedModelParams two_sided;
-  double rate_step_m = 0.1;        // spacing of the rate vectors' distances
-  double evidence_exponent = 0.3;  // likelihood tempering for correlated range errors
+  double rate_step_m = 0.1;  // spacing of the rate vectors' distances
+  // Likelihood tempering for correlated errors (docs/models.md section 3): one-sided ranges and
+  // RSSI, and two-sided ranges, whose errors are mostly the part that repeats from epoch to epoch.
+  double evidence_exponent = 0.3;
+  double two_sided_evidence_exponent = 0.1;
   int burst_size = 2;
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;

@@ -329,6 +329,9 @@ const std::vector<Key>& Keys() {
                           [](Config& c) -> double& { return c.pipeline.rate_step_m; }));
     k.push_back(DoubleKey("Model", "EvidenceExponent", 0.01, 1.0,
                           [](Config& c) -> double& { return c.pipeline.evidence_exponent; }));
+    k.push_back(DoubleKey("Model", "TwoSidedEvidenceExponent", 0.01, 1.0, [](Config& c) -> double& {
+      return c.pipeline.two_sided_evidence_exponent;
+    }));
     k.push_back(DoubleKey("Model", "OneSidedOutlierWeight", 0.0, 0.99, [](Config& c) -> double& {
       return c.pipeline.one_sided.outliers.weight;
     }));

@@ -117,6 +117,42 @@ TEST(PipelineTest, RequestsGoToHeardApsOnly) {
   EXPECT_EQ(request.burst_size, 2);
 }
 
+// The fix after `epochs` quarter-second epochs of `mode` ranges from a still device.
+Fix StillFix(const Site& site, const PipelineOptions& options, RangingMode mode, double ratio,
+             double offset_m, int epochs) {
+  auto pipeline = Pipeline::Create(site, options);
+  EXPECT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  const Eigen::Vector3d device(7.0, 12.0, 1.2);
+  std::optional<Fix> fix;
+  for (int k = 0; k < epochs; ++k) {
+    fix = (*pipeline)->OnRange(RangesFrom(site, device, 0.25 * k, mode, ratio, offset_m));
+  }
+  EXPECT_TRUE(fix.has_value());
+  return fix.value_or(Fix{});
+}
+
+TEST(PipelineTest, EachModeIsTemperedByItsOwnExponent) {
+  Site site = SquareSite();
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  PipelineOptions trusting;
+  trusting.two_sided_evidence_exponent = 1.0;
+  PipelineOptions tempered;
+  tempered.two_sided_evidence_exponent = 0.1;
+  // Two-sided evidence taken at full weight narrows the posterior.
+  const double trusting_m = StillFix(site, trusting, RangingMode::kTwoSided, 1.07, 0, 8).accuracy_m;
+  const double tempered_m = StillFix(site, tempered, RangingMode::kTwoSided, 1.07, 0, 8).accuracy_m;
+  EXPECT_LT(trusting_m, 0.8 * tempered_m);
+  // One-sided ranges follow EvidenceExponent alone.
+  const Fix one_trusting = StillFix(site, trusting, RangingMode::kOneSided, 0.0, 2600, 8);
+  const Fix one_tempered = StillFix(site, tempered, RangingMode::kOneSided, 0.0, 2600, 8);
+  EXPECT_DOUBLE_EQ(one_trusting.accuracy_m, one_tempered.accuracy_m);
+  EXPECT_EQ(one_trusting.position_m, one_tempered.position_m);
+  tempered.evidence_exponent = 1.0;
+  EXPECT_NE(StillFix(site, tempered, RangingMode::kOneSided, 0.0, 2600, 8).accuracy_m,
+            one_tempered.accuracy_m);
+}
+
 TEST(PipelineTest, RejectsBadOptions) {
   PipelineOptions options;
   options.burst_size = 0;
@@ -124,6 +160,14 @@ TEST(PipelineTest, RejectsBadOptions) {
   options = PipelineOptions{};
   options.motion.speed_mps = -1;
   EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value());
+  for (const double exponent : {0.0, -0.5, 1.5}) {
+    options = PipelineOptions{};
+    options.evidence_exponent = exponent;
+    EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
+    options = PipelineOptions{};
+    options.two_sided_evidence_exponent = exponent;
+    EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
+  }
 }
 
 }  // namespace

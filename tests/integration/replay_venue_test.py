@@ -68,14 +68,9 @@ class ReplayVenueTest(unittest.TestCase):
     def setUpClass(cls):
         cls.venue = harness.Venue("Laboratory", fit_walk="113")
         cls.replay = cls.venue.replay(WALK)
-        cls.config = os.path.join(cls.venue.dir, "test.conf")
-        with open(cls.config, "w") as f:
-            # rtt-walks' range errors are strongly correlated from epoch to epoch: tempered evidence
-            # keeps the reported accuracy honest on it (docs/daemon.md, "Accuracy").
-            f.write("[Model]\nEvidenceExponent=0.1\n")
         cls.bus = harness.Bus("system", rttloc_group=True)
         cls.daemon = harness.Daemon(cls.bus, [
-            "--config", cls.config, "--backend", "replay", "--replay", cls.replay,
+            "--backend", "replay", "--replay", cls.replay,
             "--site", cls.venue.calibrated_site, "--speed", str(SPEED)])
         cls.updates, cls.changes = collect_signals(cls.bus.address, WINDOW_S)
         cls.range_times, truth = harness.read_replay(cls.replay)
