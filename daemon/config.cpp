@@ -190,9 +190,9 @@ void AddCalibrationKeys(std::vector<Key>& k) {
                         [s](Config& c) -> double& { return s(c).max_fix_accuracy_m; }));
   k.push_back(DoubleKey("Calibration", "MaxFixAgeSec", 0.01, 3600.0,
                         [s](Config& c) -> double& { return s(c).max_fix_age_s; }));
-  k.push_back(IntegerKey<size_t>("Calibration", "RefitEvery", 5, 100'000,
+  k.push_back(IntegerKey<size_t>("Calibration", "RefitEverySamples", 5, 100'000,
                                  [s](Config& c) -> size_t& { return s(c).refit_every; }));
-  k.push_back(IntegerKey<size_t>("Calibration", "Window", 5, 10'000'000,
+  k.push_back(IntegerKey<size_t>("Calibration", "WindowSamples", 5, 10'000'000,
                                  [s](Config& c) -> size_t& { return s(c).window; }));
   k.push_back(DoubleKey("Calibration", "MaxStepMeters", 0.01, 1000.0,
                         [s](Config& c) -> double& { return s(c).max_step_m; }));

@@ -103,8 +103,8 @@ TEST(ConfigTest, DaemonKeysAreAppliedAndChecked) {
 TEST(ConfigTest, CalibrationKeysAreAppliedAndChecked) {
   auto config = ParseConfig(
       "[Calibration]\nSelfCalibration=no\nOneSidedPriorMeters=2500\nInitSamples=30\n"
-      "MismatchMeters=200\nMaxFixAccuracyMeters=3\nMaxStepMeters=2\nRefitEvery=10\n"
-      "Window=500\nRefineSiteOffsets=yes\nStateFile=/srv/rttloc/offsets.json\n"
+      "MismatchMeters=200\nMaxFixAccuracyMeters=3\nMaxStepMeters=2\nRefitEverySamples=10\n"
+      "WindowSamples=500\nRefineSiteOffsets=yes\nStateFile=/srv/rttloc/offsets.json\n"
       "SaveIntervalSec=5\n",
       "c.conf");
   ASSERT_TRUE(config.has_value()) << config.error().ToString();
@@ -130,7 +130,7 @@ TEST(ConfigTest, CalibrationKeysAreAppliedAndChecked) {
   ExpectRejected("[Calibration]\nSaveIntervalSec=0\n", {"bad.conf:2", "SaveIntervalSec"});
   ExpectRejected("[Calibration]\nMaxStepMeters=x\n", {"bad.conf:2", "not a number"});
   ExpectRejected("[Calibration]\nStateDir=/x\n", {"bad.conf:2", "unknown key"});
-  ExpectRejected("[Calibration]\nRefitEvery=50\nWindow=20\n", {"bad.conf", "window"});
+  ExpectRejected("[Calibration]\nRefitEverySamples=50\nWindowSamples=20\n", {"bad.conf", "window"});
 }
 
 TEST(ConfigTest, MissingFileIsNamed) {
