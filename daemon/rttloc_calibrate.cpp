@@ -28,6 +28,7 @@ struct CalibrateArgs {
   bool json = false;
   double points_tolerance_m = 0.0;  // 0: no points-needed report
   bool self = false;                // the filter's own fixes instead of the truth lines
+  int iterations = 1;               // --self: expectation-maximisation rounds
 };
 
 int Fail(const std::string& message) {
@@ -40,6 +41,17 @@ std::optional<double> SiteOffset(const core::Site& site, const core::OffsetKey& 
     if (entry.key == key) return entry.offset_m;
   }
   return std::nullopt;
+}
+
+// Puts a fitted offset into the site, replacing the site's own for that key.
+void SetOffset(core::Site& site, const core::OffsetFit& fit) {
+  auto it = std::find_if(site.offsets.begin(), site.offsets.end(),
+                         [&](const core::OffsetEntry& e) { return e.key == fit.key; });
+  if (it != site.offsets.end()) {
+    it->offset_m = fit.offset_m;
+  } else {
+    site.offsets.push_back({fit.key, fit.offset_m});
+  }
 }
 
 nlohmann::json KeyJson(const core::OffsetKey& key, const std::string& site) {
@@ -59,9 +71,10 @@ nlohmann::json OffsetJson(const core::OffsetFit& fit, const core::Site& site) {
   return json;
 }
 
-// Without ground truth (Horn 2020's bootstrapping, one expectation-maximisation step): runs the
-// pipeline over the replay, offsets self-calibrating as in the daemon, and returns the replay with
-// its truth lines replaced by the fixes confident enough for the self-calibration to learn from.
+// Without ground truth (Horn 2020's bootstrapping; the E step of expectation-maximisation): runs
+// the pipeline over the replay, offsets self-calibrating as in the daemon, and returns the replay
+// with its truth lines replaced by the fixes confident enough for the self-calibration to learn
+// from.
 core::Result<core::Replay> WithOwnFixesAsTruth(const core::Site& site, core::Replay replay,
                                                const Config& config) {
   core::Replay input = replay;
@@ -90,10 +103,11 @@ int Run(const CalibrateArgs& args) {
     if (!loaded) return Fail(loaded.error().ToString());
     config = *loaded;
   }
+  if (args.iterations != 1 && !args.self) return Fail("--iterations needs --self");
   // Each distinct site is its own group: offsets are fitted per site.
   std::vector<std::string> site_paths;
   std::vector<core::Site> sites;
-  std::vector<core::CalibrationSample> samples;
+  std::vector<std::pair<int, core::Replay>> replays;  // (group, replay)
   for (const std::string& path : args.replays) {
     auto replay = core::LoadReplay(path);
     if (!replay) return Fail(replay.error().ToString());
@@ -111,42 +125,63 @@ int Run(const CalibrateArgs& args) {
       site_paths.push_back(site_path);
       sites.push_back(std::move(*site));
     }
-    if (args.self) {
-      auto own = WithOwnFixesAsTruth(sites[group], std::move(*replay), config);
-      if (!own) return Fail(path + ": " + own.error().ToString());
-      *replay = std::move(*own);
-    }
-    auto more = core::CollectCalibrationSamples(sites[group], *replay,
-                                                config.pipeline.grid.device_height_m, group);
-    samples.insert(samples.end(), more.begin(), more.end());
+    replays.emplace_back(group, std::move(*replay));
   }
-  if (samples.empty()) return Fail("no successful ranges at times with truth");
   if (!args.out.empty() && sites.size() != 1) {
     return Fail("--out needs the replays to share one site (they name " +
                 std::to_string(sites.size()) + ")");
   }
 
+  // One pass with truth lines; with --self, each round runs the filter with the previous round's
+  // offsets and model (the E step) and refits both against its confident fixes (the M step).
+  std::vector<core::Site> fitted_sites = sites;
+  std::vector<core::CalibrationSample> samples;
+  std::vector<core::OffsetFit> offsets;
   core::TwoSidedModelParams two_sided = config.pipeline.two_sided;
   nlohmann::json out = nlohmann::json::object();
-  if (args.model) {
-    auto fit = core::FitTwoSidedModel(samples, two_sided);
-    if (!fit) return Fail(fit.error().ToString());
-    two_sided = fit->params;
-    out["two_sided_model"] = {{"TwoSidedRatioLeft", two_sided.ratio_left},
-                              {"TwoSidedWidthLeft", two_sided.width_left},
-                              {"TwoSidedRatioRight", two_sided.ratio_right},
-                              {"TwoSidedWidthRight", two_sided.width_right},
-                              {"TwoSidedSoftMeters", two_sided.soft_m},
-                              {"TwoSidedOutlierWeight", two_sided.outliers.weight},
-                              {"samples", fit->samples},
-                              {"mean_log_likelihood", fit->mean_log_likelihood},
-                              {"evaluations", fit->evaluations}};
+  for (int round = 0; round < args.iterations; ++round) {
+    samples.clear();
+    Config round_config = config;
+    round_config.pipeline.two_sided = two_sided;
+    for (size_t i = 0; i < replays.size(); ++i) {
+      const auto& [group, replay] = replays[i];
+      const core::Replay* with_truth = &replay;
+      core::Replay own_fixes;
+      if (args.self) {
+        auto own = WithOwnFixesAsTruth(fitted_sites[group], replay, round_config);
+        if (!own) return Fail(args.replays[i] + ": " + own.error().ToString());
+        own_fixes = std::move(*own);
+        with_truth = &own_fixes;
+      }
+      auto more = core::CollectCalibrationSamples(sites[group], *with_truth,
+                                                  config.pipeline.grid.device_height_m, group);
+      samples.insert(samples.end(), more.begin(), more.end());
+    }
+    if (samples.empty()) return Fail("no successful ranges at times with truth");
+    if (args.model) {
+      auto fit = core::FitTwoSidedModel(samples, two_sided);
+      if (!fit) return Fail(fit.error().ToString());
+      two_sided = fit->params;
+      out["two_sided_model"] = {{"TwoSidedRatioLeft", two_sided.ratio_left},
+                                {"TwoSidedWidthLeft", two_sided.width_left},
+                                {"TwoSidedRatioRight", two_sided.ratio_right},
+                                {"TwoSidedWidthRight", two_sided.width_right},
+                                {"TwoSidedSoftMeters", two_sided.soft_m},
+                                {"TwoSidedOutlierWeight", two_sided.outliers.weight},
+                                {"samples", fit->samples},
+                                {"mean_log_likelihood", fit->mean_log_likelihood},
+                                {"evaluations", fit->evaluations}};
+    }
+    const core::OneSidedModel one_sided_model(config.pipeline.one_sided);
+    const core::TwoSidedRatioModel two_sided_model(two_sided);
+    offsets = args.estimator == "median"
+                  ? core::MedianOffsets(samples)
+                  : core::FitOffsets(samples, one_sided_model, two_sided_model);
+    for (const core::OffsetFit& fit : offsets) SetOffset(fitted_sites[fit.group], fit);
   }
+  if (args.self) out["iterations"] = args.iterations;
   const core::OneSidedModel one_sided_model(config.pipeline.one_sided);
   const core::TwoSidedRatioModel two_sided_model(two_sided);
-  const std::vector<core::OffsetFit> offsets =
-      args.estimator == "median" ? core::MedianOffsets(samples)
-                                 : core::FitOffsets(samples, one_sided_model, two_sided_model);
   nlohmann::json offset_list = nlohmann::json::array();
   for (const core::OffsetFit& fit : offsets)
     offset_list.push_back(OffsetJson(fit, sites[fit.group]));
@@ -208,15 +243,7 @@ int Run(const CalibrateArgs& args) {
   }
   if (!args.out.empty()) {
     core::Site site = sites[0];
-    for (const core::OffsetFit& fit : offsets) {
-      auto it = std::find_if(site.offsets.begin(), site.offsets.end(),
-                             [&](const core::OffsetEntry& e) { return e.key == fit.key; });
-      if (it != site.offsets.end()) {
-        it->offset_m = fit.offset_m;
-      } else {
-        site.offsets.push_back({fit.key, fit.offset_m});
-      }
-    }
+    for (const core::OffsetFit& fit : offsets) SetOffset(site, fit);
     if (auto saved = core::SaveSite(site, args.out); !saved) return Fail(saved.error().ToString());
     std::fprintf(stderr, "rttloc calibrate: wrote %zu offsets into %s\n", site.offsets.size(),
                  args.out.c_str());
@@ -245,6 +272,11 @@ void RegisterCalibrate(CLI::App& app) {
   command->add_flag("--self", args->self,
                     "no ground truth: run the filter (self-calibrating its offsets) and fit "
                     "against its own confident fixes instead of the truth lines");
+  command
+      ->add_option("--iterations", args->iterations,
+                   "with --self: expectation-maximisation rounds, each running the filter with "
+                   "the previous round's offsets and model")
+      ->check(CLI::Range(1, 20));
   command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
   command->add_flag("--json", args->json, "print JSON instead of tables");
   command

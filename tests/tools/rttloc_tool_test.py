@@ -83,6 +83,16 @@ with tempfile.TemporaryDirectory() as work:
           f"calibrate --self without truth or offsets gets the interior OUI within 3 m "
           f"({blind_worst:.2f} m)")
 
+    rounds = json.loads(run("calibrate", "--self", "--iterations", "2", "--replay",
+                            os.path.join(blind, "boxstore-1.replay.jsonl"), "--json").stdout)
+    relearned = {(o["oui"], o["band"], o["mode"]): o["offset_m"] for o in rounds["offsets"]}
+    rounds_worst = max(abs(relearned[k] - truth[k]) for k in blind_interior if k in relearned)
+    check(rounds["iterations"] == 2 and relearned != learned and rounds_worst < 3.0,
+          f"calibrate --self --iterations 2 refits against fixes made with its first offsets "
+          f"({rounds_worst:.2f} m)")
+    expect_error(["calibrate", "--iterations", "2", "--replay", replay], ["--iterations", "--self"],
+                 "calibrate --iterations without --self is refused")
+
     survey = os.path.join(work, "survey")
     run("simulate", "--scenario", "boxstore", "--out", survey, "--walks", "0", "--survey", "5",
         "--dwell", "2", "--ap-to-ap")
