@@ -1,5 +1,6 @@
 #include "core/replay.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -53,7 +54,18 @@ Result<ScanEvent> ParseScan(JsonObjectReader& line, double t_s) {
     item.bw_mhz = static_cast<int>(bw.value_or(20));
     if (item.bw_mhz <= 0 || item.bw_mhz > 320)
       return JsonError(reader.PathOf("bw_mhz"), "want 1..320");
+    // When the radio last heard it (nl80211's last-seen time), on the replay's clock.
+    RTTLOC_ASSIGN_OR_RETURN(auto seen_s, reader.OptionalNumber("seen_s"));
+    if (seen_s && !(std::isfinite(*seen_s) && *seen_s <= t_s + 1e-6)) {
+      return JsonError(reader.PathOf("seen_s"), "want a time no later than the scan's t");
+    }
     RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
+    if (seen_s) {
+      event.seen_s.resize(event.bss.size(), t_s);  // entries before it were heard at t
+      event.seen_s.push_back(std::min(*seen_s, t_s));
+    } else if (!event.seen_s.empty()) {
+      event.seen_s.push_back(t_s);
+    }
     event.bss.push_back(std::move(item));
   }
   return event;
@@ -246,6 +258,8 @@ void ReplayWriter::Write(const ScanEvent& event) {
     if (!item.ssid.empty()) entry["ssid"] = item.ssid;
     entry["ftm_responder"] = item.ftm_responder;
     entry["bw_mhz"] = item.bw_mhz;
+    const size_t i = bss.size();
+    if (i < event.seen_s.size()) entry["seen_s"] = Round(event.seen_s[i], 1e6);
     bss.push_back(std::move(entry));
   }
   out_ << Json{{"t", Round(event.t_s, 1e6)}, {"type", "scan"}, {"bss", bss}}.dump() << '\n';

@@ -35,6 +35,7 @@ TEST(RecordingRadioTest, WritesWhatThePollsReturnAsAReplayThatParsesBack) {
   ScanEvent scan;
   scan.t_s = 10.0;
   scan.bss.push_back({*ParseMac("02:00:00:00:00:00"), 2412, -30.0, "rttloc-ap0", true, 20});
+  scan.seen_s = {9.2};  // nl80211's last-seen time: a level cached from an earlier scan
   RangeEvent range;
   range.t_s = 10.5;
   RangeResult r;
@@ -61,6 +62,7 @@ TEST(RecordingRadioTest, WritesWhatThePollsReturnAsAReplayThatParsesBack) {
   EXPECT_EQ(replay->header.site, "room.site.json");
   ASSERT_EQ(replay->scans.size(), 1u);
   EXPECT_EQ(replay->scans[0].bss[0].ssid, "rttloc-ap0");
+  EXPECT_EQ(replay->scans[0].seen_s, std::vector<double>{9.2});
   ASSERT_EQ(replay->ranges.size(), 1u);
   EXPECT_DOUBLE_EQ(replay->ranges[0].results[0].dist_m, 5.0);
   EXPECT_EQ(replay->ranges[0].results[0].mode, RangingMode::kTwoSided);

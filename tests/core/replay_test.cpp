@@ -49,6 +49,33 @@ TEST(ReplayTest, WriterRoundTrips) {
   EXPECT_EQ(again->ranges[0].results[1].reason, "busy");
 }
 
+TEST(ReplayTest, ScanLastSeenTimesRoundTrip) {
+  const char* text =
+      R"({"format": "rttloc-replay", "version": 1}
+{"t": 2.0, "type": "scan", "bss": [{"bssid": "a0:b1:c2:00:00:01", "freq_mhz": 5180, "signal_dbm": -61.0}, {"bssid": "a0:b1:c2:00:00:02", "freq_mhz": 5180, "signal_dbm": -70.0, "seen_s": 1.25}, {"bssid": "a0:b1:c2:00:00:03", "freq_mhz": 2412, "signal_dbm": -75.0}]}
+{"t": 3.0, "type": "scan", "bss": [{"bssid": "a0:b1:c2:00:00:01", "freq_mhz": 5180, "signal_dbm": -60.0}]}
+)";
+  auto replay = ParseReplay(text, "seen.replay.jsonl");
+  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
+  // A BSS without its own time was heard at the scan's.
+  EXPECT_EQ(replay->scans[0].seen_s, (std::vector<double>{2.0, 1.25, 2.0}));
+  EXPECT_TRUE(replay->scans[1].seen_s.empty());
+  auto again = ParseReplay(ReplayToText(*replay), "again");
+  ASSERT_TRUE(again.has_value()) << again.error().ToString();
+  EXPECT_EQ(again->scans[0].seen_s, replay->scans[0].seen_s);
+  EXPECT_TRUE(again->scans[1].seen_s.empty());
+
+  std::string later = text;
+  const std::string seen = "\"seen_s\": 1.25";
+  later.replace(later.find(seen), seen.size(), "\"seen_s\": 2.50");
+  auto rejected = ParseReplay(later, "later.replay.jsonl");
+  ASSERT_FALSE(rejected.has_value());
+  EXPECT_NE(rejected.error().ToString().find("later.replay.jsonl:2"), std::string::npos)
+      << rejected.error().ToString();
+  EXPECT_NE(rejected.error().ToString().find("bss[1].seen_s"), std::string::npos)
+      << rejected.error().ToString();
+}
+
 void ExpectRejected(const std::string& from, const std::string& to,
                     std::initializer_list<const char*> want) {
   std::string text = kGoodReplay;
@@ -71,8 +98,8 @@ TEST(ReplayTest, RejectsBadInputNamingFileLineAndKey) {
   ExpectRejected("\"freq_mhz\": 5180, \"signal", "\"freq_mhz\": -5, \"signal",
                  {":2", "bss[0].freq_mhz"});
   ExpectRejected("\"signal_dbm\": -61.0", "\"signal_dbm\": \"loud\"", {":2", "bss[0].signal_dbm"});
-  ExpectRejected("\"bssid\": \"a0:b1:c2:00:00:01\", \"status\"",
-                 "\"bssid\": \"nope\", \"status\"", {":3", "results[0].bssid", "MAC"});
+  ExpectRejected("\"bssid\": \"a0:b1:c2:00:00:01\", \"status\"", "\"bssid\": \"nope\", \"status\"",
+                 {":3", "results[0].bssid", "MAC"});
   ExpectRejected("\"status\": \"success\"", "\"status\": \"ok\"", {":3", "results[0].status"});
   ExpectRejected("\"mode\": \"one_sided\", \"freq_mhz\": 5180",
                  "\"mode\": \"sideways\", \"freq_mhz\": 5180", {":3", "results[0].mode"});
