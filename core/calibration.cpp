@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <optional>
+#include <set>
 #include <tuple>
 
 #include "core/evaluation.h"
@@ -32,6 +34,21 @@ double NegativeLogLikelihood(const std::vector<const CalibrationSample*>& sample
   }
   return total;
 }
+
+// splitmix64: the same draws on every platform.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(uint64_t seed) : state_(seed * 0x9e3779b97f4a7c15ull + 1) {}
+  uint64_t Next() {
+    uint64_t z = (state_ += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  }
+
+ private:
+  uint64_t state_;
+};
 
 double Median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
@@ -78,15 +95,73 @@ double OffsetGuess(const std::vector<const CalibrationSample*>& samples, Ranging
   return Median(std::move(excess));
 }
 
+constexpr double kBootstrapSpanM = 10.0;  // offsets searched around the fit
+constexpr double kBootstrapStepM = 0.05;
+
+// Percentile interval of a bootstrap over clusters: each draw resamples the clusters with
+// replacement and takes the most likely offset on a grid around the fit. The negative
+// log-likelihood of each cluster is tabulated on the grid once, so a draw costs a weighted sum.
+// Empty when there are too few clusters to resample.
+std::optional<std::pair<double, double>> ClusterBootstrapInterval(
+    const std::vector<const CalibrationSample*>& samples, const ObservationModel& model,
+    double fit_m, int draws, SplitMix64& random) {
+  constexpr size_t kMinClusters = 5;
+  std::map<int64_t, size_t> index;
+  for (const CalibrationSample* sample : samples) index.emplace(sample->cluster, index.size());
+  if (draws <= 0 || index.size() < kMinClusters) return std::nullopt;
+  const size_t steps = static_cast<size_t>(std::lround(2.0 * kBootstrapSpanM / kBootstrapStepM));
+  const auto offset_at = [&](size_t j) {
+    return fit_m - kBootstrapSpanM + kBootstrapStepM * static_cast<double>(j);
+  };
+  std::vector<double> curves(index.size() * (steps + 1), 0.0);
+  for (const CalibrationSample* sample : samples) {
+    double* curve = &curves[index[sample->cluster] * (steps + 1)];
+    for (size_t j = 0; j <= steps; ++j) {
+      curve[j] -= std::log(model.Density(sample->measured_m - offset_at(j), sample->distance_m));
+    }
+  }
+  std::vector<double> best_m;
+  std::vector<double> total(steps + 1);
+  std::vector<int> weight(index.size());
+  for (int draw = 0; draw < draws; ++draw) {
+    std::fill(weight.begin(), weight.end(), 0);
+    for (size_t i = 0; i < index.size(); ++i) ++weight[random.Next() % index.size()];
+    std::fill(total.begin(), total.end(), 0.0);
+    for (size_t c = 0; c < index.size(); ++c) {
+      if (weight[c] == 0) continue;
+      const double* curve = &curves[c * (steps + 1)];
+      for (size_t j = 0; j <= steps; ++j) total[j] += weight[c] * curve[j];
+    }
+    best_m.push_back(offset_at(
+        static_cast<size_t>(std::min_element(total.begin(), total.end()) - total.begin())));
+  }
+  std::sort(best_m.begin(), best_m.end());
+  return std::make_pair(PercentileOfSorted(best_m, 0.025), PercentileOfSorted(best_m, 0.975));
+}
+
+// Samples of one AP near one place: (group, AP, 3 m cell, level) packed into one number.
+int64_t ClusterOf(int group, size_t ap_index, const Eigen::Vector3d& device_m, int level) {
+  const auto cell = [](double v_m) {
+    return std::clamp<int64_t>(static_cast<int64_t>(std::floor(v_m / kClusterCellM)) + 32768, 0,
+                               65535);
+  };
+  return ((((static_cast<int64_t>(group) * 4096 + static_cast<int64_t>(ap_index)) * 65536 +
+            cell(device_m.x())) *
+               65536 +
+           cell(device_m.y())) *
+          256) +
+         (level & 255);
+}
+
 }  // namespace
 
 std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const Replay& replay,
                                                          double device_height_m, int group) {
   std::vector<CalibrationSample> samples;
   const TruthTrack truth(replay.truth);
-  std::map<MacAddress, const SiteAp*> aps;
-  for (const SiteAp& ap : site.aps) {
-    for (const MacAddress& bssid : ap.bssids) aps[bssid] = &ap;
+  std::map<MacAddress, size_t> aps;  // to the index in site.aps
+  for (size_t i = 0; i < site.aps.size(); ++i) {
+    for (const MacAddress& bssid : site.aps[i].bssids) aps[bssid] = i;
   }
   std::map<std::tuple<long, long, long, int>, int> points;  // truth positions to the cm
   auto point_of = [&](const TruthEvent& at) {
@@ -106,14 +181,15 @@ std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const
       auto it = aps.find(result.bssid);
       const std::optional<SubBand> band = SubBandFromFrequency(result.freq_mhz);
       if (it == aps.end() || !band) continue;
-      const SiteAp& ap = *it->second;
+      const SiteAp& ap = site.aps[it->second];
       const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
                                  site.AbsoluteZ(ap.level, ap.position.z()));
       samples.push_back({{result.bssid.oui(), *band, result.mode},
                          result.dist_m,
                          (ap_m - device).norm(),
                          group,
-                         point_of(*where)});
+                         point_of(*where),
+                         ClusterOf(group, it->second, device, where->level)});
     }
   }
   return samples;
@@ -121,14 +197,24 @@ std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const
 
 std::vector<OffsetFit> FitOffsets(const std::vector<CalibrationSample>& samples,
                                   const ObservationModel& one_sided,
-                                  const ObservationModel& two_sided) {
+                                  const ObservationModel& two_sided, int bootstrap_draws,
+                                  uint64_t seed) {
   std::vector<OffsetFit> fits;
+  SplitMix64 random(seed);
   for (const auto& [group_key, group_samples] : GroupSamples(samples)) {
     const auto& [group, key] = group_key;
     const ObservationModel& model = key.mode == RangingMode::kOneSided ? one_sided : two_sided;
     OffsetFit fit = FitOneOffset(group_samples, model, OffsetGuess(group_samples, key.mode));
     fit.key = key;
     fit.group = group;
+    std::set<int64_t> clusters;
+    for (const CalibrationSample* sample : group_samples) clusters.insert(sample->cluster);
+    fit.clusters = clusters.size();
+    if (const auto interval =
+            ClusterBootstrapInterval(group_samples, model, fit.offset_m, bootstrap_draws, random)) {
+      fit.ci95_low_m = std::min(fit.ci95_low_m, interval->first);
+      fit.ci95_high_m = std::max(fit.ci95_high_m, interval->second);
+    }
     fits.push_back(fit);
   }
   return fits;
@@ -139,13 +225,7 @@ std::vector<PointsNeeded> PointsToTolerance(const std::vector<CalibrationSample>
                                             const ObservationModel& two_sided, double tolerance_m,
                                             int orderings, uint64_t seed) {
   std::vector<PointsNeeded> report;
-  uint64_t state = seed * 0x9e3779b97f4a7c15ull + 1;
-  auto next_random = [&state]() {  // splitmix64: the same orders on every platform
-    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  };
+  SplitMix64 random(seed);
   for (const auto& [group_key, group_samples] : GroupSamples(samples)) {
     const auto& [group, key] = group_key;
     const ObservationModel& model = key.mode == RangingMode::kOneSided ? one_sided : two_sided;
@@ -162,7 +242,7 @@ std::vector<PointsNeeded> PointsToTolerance(const std::vector<CalibrationSample>
     std::vector<size_t> needed;  // per order; 0 never settled
     for (int order = 0; order < std::max(orderings, 1); ++order) {
       for (size_t i = point_ids.size(); i > 1; --i) {
-        std::swap(point_ids[i - 1], point_ids[next_random() % i]);
+        std::swap(point_ids[i - 1], point_ids[random.Next() % i]);
       }
       size_t settled_at = 0;
       std::vector<const CalibrationSample*> subset;

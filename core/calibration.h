@@ -22,7 +22,12 @@ struct CalibrationSample {
   double distance_m = 0.0;  // true 3-D distance from the device to the AP
   int group = 0;            // which site a sample comes from: offsets are fitted per group
   int point = 0;            // which truth position (known point) of its replay it was taken at
+  // Samples of one AP taken within one cell of kClusterCellM share most of their error (it is
+  // position-dependent), so the intervals resample whole clusters.
+  int64_t cluster = 0;
 };
+
+inline constexpr double kClusterCellM = 10.0;
 
 // One sample per successful result of `replay` at a time its truth lines cover; the device is at
 // the truth's height, or `device_height_m` above the floor where the truth gives none. Samples
@@ -34,17 +39,21 @@ struct OffsetFit {
   OffsetKey key;
   int group = 0;
   double offset_m = 0.0;
-  // Where the log-likelihood is 1.92 below its maximum (a 95% interval if samples were
-  // independent; position-dependent errors make real ones wider).
+  // 95% interval: the wider of the profile interval (where the log-likelihood is 1.92 below its
+  // maximum, right if samples were independent) and the percentile interval of a bootstrap that
+  // resamples clusters (samples of one AP near one place), which position-dependent errors need.
   double ci95_low_m = 0.0;
   double ci95_high_m = 0.0;
   size_t n = 0;
+  size_t clusters = 0;
 };
 
-// Maximum-likelihood offset for every (group, key) present, under the model of the key's mode.
+// Maximum-likelihood offset for every (group, key) present, under the model of the key's mode,
+// with its interval (`bootstrap_draws` 0: the profile interval alone).
 std::vector<OffsetFit> FitOffsets(const std::vector<CalibrationSample>& samples,
                                   const ObservationModel& one_sided,
-                                  const ObservationModel& two_sided);
+                                  const ObservationModel& two_sided, int bootstrap_draws = 200,
+                                  uint64_t seed = 1);
 
 // How many known points a survey needs before the offset of a (group, key) stays within
 // `tolerance_m` of the fit from all its points: over `orderings` random orders of the points, the

@@ -67,6 +67,7 @@ nlohmann::json OffsetJson(const core::OffsetFit& fit, const core::Site& site) {
   json["offset_m"] = fit.offset_m;
   json["ci95_m"] = {fit.ci95_low_m, fit.ci95_high_m};
   json["n"] = fit.n;
+  json["clusters"] = fit.clusters;
   if (auto given = SiteOffset(site, fit.key)) json["site_offset_m"] = *given;
   return json;
 }

@@ -96,6 +96,45 @@ TEST(CalibrationTest, OffsetsAreFittedPerGroupAndKey) {
   EXPECT_NEAR(fits[1].offset_m, -0.8, 0.1);
 }
 
+// Ranges whose error is shared within each of `clusters` places (a bias of sd 1 m per place), as
+// position-dependent errors are: the profile interval thinks it has thousands of independent
+// ranges, the cluster bootstrap knows it has `clusters` places.
+TEST(CalibrationTest, IntervalsWidenWhenRangesShareTheirErrorByPlace) {
+  const TwoSidedRatioModel two{TwoSidedModelParams{}};
+  const OneSidedModel one{OneSidedModelParams{}};
+  std::mt19937 random(11);
+  std::normal_distribution<double> bias_m(0.0, 1.0);
+  std::vector<CalibrationSample> samples;
+  for (int place = 0; place < 20; ++place) {
+    auto more = Draw(two, kTwoSided, 1.0 + bias_m(random), 200, 100 + place);
+    for (CalibrationSample& sample : more) sample.cluster = place;
+    samples.insert(samples.end(), more.begin(), more.end());
+  }
+  const auto profile = FitOffsets(samples, one, two, /*bootstrap_draws=*/0);
+  const auto bootstrap = FitOffsets(samples, one, two);
+  ASSERT_EQ(profile.size(), 1u);
+  ASSERT_EQ(bootstrap.size(), 1u);
+  EXPECT_EQ(bootstrap[0].clusters, 20u);
+  EXPECT_DOUBLE_EQ(bootstrap[0].offset_m, profile[0].offset_m);
+  const double profile_half_m = 0.5 * (profile[0].ci95_high_m - profile[0].ci95_low_m);
+  const double bootstrap_half_m = 0.5 * (bootstrap[0].ci95_high_m - bootstrap[0].ci95_low_m);
+  EXPECT_LT(profile_half_m, 0.15);
+  // The mean of 20 biases of sd 1 m has an sd of 0.22 m: a 95% interval of about +-0.45 m.
+  EXPECT_GT(bootstrap_half_m, 0.25);
+  EXPECT_LT(bootstrap_half_m, 1.0);
+  EXPECT_LE(bootstrap[0].ci95_low_m, profile[0].ci95_low_m);
+  EXPECT_GE(bootstrap[0].ci95_high_m, profile[0].ci95_high_m);
+  EXPECT_LT(bootstrap[0].ci95_low_m, 1.0);
+  EXPECT_GT(bootstrap[0].ci95_high_m, 1.0);
+
+  // Too few places to resample: the profile interval alone.
+  for (CalibrationSample& sample : samples) sample.cluster %= 4;
+  const auto few = FitOffsets(samples, one, two);
+  EXPECT_EQ(few[0].clusters, 4u);
+  EXPECT_DOUBLE_EQ(few[0].ci95_low_m, profile[0].ci95_low_m);
+  EXPECT_DOUBLE_EQ(few[0].ci95_high_m, profile[0].ci95_high_m);
+}
+
 TEST(CalibrationTest, MedianOffsetsAreTheMedianExcess) {
   std::vector<CalibrationSample> samples;
   for (double excess : {0.5, 2.0, 1.0, 9.0, 1.5})
@@ -188,6 +227,35 @@ TEST(CalibrationTest, ATruthHeightIsUsedAndSamplesAtOnePositionShareAPoint) {
   EXPECT_NEAR(samples[2].distance_m, std::sqrt(4.0 + 25.0), 1e-9);
   EXPECT_EQ(samples[0].point, samples[1].point);
   EXPECT_NE(samples[0].point, samples[2].point);
+  // (0, 0) and (5, 4) lie in one cluster cell of the AP.
+  EXPECT_EQ(samples[0].cluster, samples[2].cluster);
+}
+
+TEST(CalibrationTest, ClustersAreOneApNearOnePlace) {
+  Site site = testing::OpenSite(40, 20);
+  site.aps = {testing::MakeAp("a", 3, 4, 6.5, {"a0:b1:c2:00:00:01"}),
+              testing::MakeAp("b", 30, 4, 6.5, {"a0:b1:c2:00:00:02"})};
+  Replay replay;
+  replay.truth = {
+      {0.0, {1, 1, 1.2}, 0}, {1.0, {2, 2, 1.2}, 0}, {2.0, {1 + kClusterCellM, 1, 1.2}, 0}};
+  RangeResult a;
+  a.bssid = site.aps[0].bssids[0];
+  a.status = RangeStatus::kSuccess;
+  a.mode = RangingMode::kTwoSided;
+  a.freq_mhz = 5200;
+  a.dist_m = 5.0;
+  RangeResult b = a;
+  b.bssid = site.aps[1].bssids[0];
+  replay.ranges = {{0.0, {a, b}}, {1.0, {a}}, {2.0, {a}}};
+  const auto samples = CollectCalibrationSamples(site, replay, 1.2);
+  ASSERT_EQ(samples.size(), 4u);
+  EXPECT_NE(samples[0].cluster, samples[1].cluster);  // another AP at the same place
+  EXPECT_EQ(samples[0].cluster, samples[2].cluster);  // the same AP a metre away
+  EXPECT_NE(samples[0].cluster, samples[3].cluster);  // the same AP a cell away
+  // The same place in another replay is the same cluster; in another group it is not.
+  const auto again = CollectCalibrationSamples(site, replay, 1.2);
+  EXPECT_EQ(again[0].cluster, samples[0].cluster);
+  EXPECT_NE(CollectCalibrationSamples(site, replay, 1.2, 1)[0].cluster, samples[0].cluster);
 }
 
 TEST(CalibrationTest, PointsNeededGrowWithTheToleranceTightening) {
