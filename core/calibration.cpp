@@ -95,13 +95,48 @@ double OffsetGuess(const std::vector<const CalibrationSample*>& samples, Ranging
   return Median(std::move(excess));
 }
 
+// Negative log-likelihoods of sets of samples (clusters, points), tabulated on a grid of offsets
+// around a centre, so that a fit on any union of them, with multiplicities, is a weighted sum of
+// curves and an argmin instead of a search over every sample again.
+class TabulatedNll {
+ public:
+  TabulatedNll(size_t sets, double centre_m, double span_m, double step_m)
+      : first_m_(centre_m - span_m),
+        step_m_(step_m),
+        size_(static_cast<size_t>(std::lround(2.0 * span_m / step_m)) + 1),
+        curves_(sets * size_, 0.0) {}
+
+  void Add(size_t set, const CalibrationSample& sample, const ObservationModel& model) {
+    double* curve = &curves_[set * size_];
+    for (size_t j = 0; j < size_; ++j) {
+      curve[j] -= std::log(model.Density(sample.measured_m - OffsetAt(j), sample.distance_m));
+    }
+  }
+  // total += weight x the set's curve
+  void Accumulate(size_t set, double weight, std::vector<double>& total) const {
+    const double* curve = &curves_[set * size_];
+    for (size_t j = 0; j < size_; ++j) total[j] += weight * curve[j];
+  }
+  std::vector<double> Zero() const { return std::vector<double>(size_, 0.0); }
+  double MostLikely(const std::vector<double>& total) const {
+    return OffsetAt(
+        static_cast<size_t>(std::min_element(total.begin(), total.end()) - total.begin()));
+  }
+
+ private:
+  double OffsetAt(size_t j) const { return first_m_ + step_m_ * static_cast<double>(j); }
+
+  double first_m_, step_m_;
+  size_t size_;
+  std::vector<double> curves_;  // sets x size_
+};
+
+constexpr double kGridStepM = 0.05;       // resolution of the tabulated fits
 constexpr double kBootstrapSpanM = 10.0;  // offsets searched around the fit
-constexpr double kBootstrapStepM = 0.05;
 
 // Percentile interval of a bootstrap over clusters: each draw resamples the clusters with
-// replacement and takes the most likely offset on a grid around the fit. The negative
-// log-likelihood of each cluster is tabulated on the grid once, so a draw costs a weighted sum.
-// Empty when there are too few clusters to resample.
+// replacement and takes the most likely offset on a grid around the fit. Empty when there are
+// too few clusters to resample.
 std::optional<std::pair<double, double>> ClusterBootstrapInterval(
     const std::vector<const CalibrationSample*>& samples, const ObservationModel& model,
     double fit_m, int draws, SplitMix64& random) {
@@ -109,37 +144,24 @@ std::optional<std::pair<double, double>> ClusterBootstrapInterval(
   std::map<int64_t, size_t> index;
   for (const CalibrationSample* sample : samples) index.emplace(sample->cluster, index.size());
   if (draws <= 0 || index.size() < kMinClusters) return std::nullopt;
-  const size_t steps = static_cast<size_t>(std::lround(2.0 * kBootstrapSpanM / kBootstrapStepM));
-  const auto offset_at = [&](size_t j) {
-    return fit_m - kBootstrapSpanM + kBootstrapStepM * static_cast<double>(j);
-  };
-  std::vector<double> curves(index.size() * (steps + 1), 0.0);
-  for (const CalibrationSample* sample : samples) {
-    double* curve = &curves[index[sample->cluster] * (steps + 1)];
-    for (size_t j = 0; j <= steps; ++j) {
-      curve[j] -= std::log(model.Density(sample->measured_m - offset_at(j), sample->distance_m));
-    }
-  }
+  TabulatedNll nll(index.size(), fit_m, kBootstrapSpanM, kGridStepM);
+  for (const CalibrationSample* sample : samples) nll.Add(index[sample->cluster], *sample, model);
   std::vector<double> best_m;
-  std::vector<double> total(steps + 1);
   std::vector<int> weight(index.size());
   for (int draw = 0; draw < draws; ++draw) {
     std::fill(weight.begin(), weight.end(), 0);
     for (size_t i = 0; i < index.size(); ++i) ++weight[random.Next() % index.size()];
-    std::fill(total.begin(), total.end(), 0.0);
+    std::vector<double> total = nll.Zero();
     for (size_t c = 0; c < index.size(); ++c) {
-      if (weight[c] == 0) continue;
-      const double* curve = &curves[c * (steps + 1)];
-      for (size_t j = 0; j <= steps; ++j) total[j] += weight[c] * curve[j];
+      if (weight[c] > 0) nll.Accumulate(c, weight[c], total);
     }
-    best_m.push_back(offset_at(
-        static_cast<size_t>(std::min_element(total.begin(), total.end()) - total.begin())));
+    best_m.push_back(nll.MostLikely(total));
   }
   std::sort(best_m.begin(), best_m.end());
   return std::make_pair(PercentileOfSorted(best_m, 0.025), PercentileOfSorted(best_m, 0.975));
 }
 
-// Samples of one AP near one place: (group, AP, 3 m cell, level) packed into one number.
+// Samples of one AP near one place: (group, AP, kClusterCellM cell, level) packed into one number.
 int64_t ClusterOf(int group, size_t ap_index, const Eigen::Vector3d& device_m, int level) {
   const auto cell = [](double v_m) {
     return std::clamp<int64_t>(static_cast<int64_t>(std::floor(v_m / kClusterCellM)) + 32768, 0,
@@ -229,12 +251,20 @@ std::vector<PointsNeeded> PointsToTolerance(const std::vector<CalibrationSample>
   for (const auto& [group_key, group_samples] : GroupSamples(samples)) {
     const auto& [group, key] = group_key;
     const ObservationModel& model = key.mode == RangingMode::kOneSided ? one_sided : two_sided;
-    std::map<int, std::vector<const CalibrationSample*>> by_point;
-    for (const CalibrationSample* sample : group_samples) by_point[sample->point].push_back(sample);
+    std::map<int, size_t> slot;  // point -> its curve
+    for (const CalibrationSample* sample : group_samples) slot.emplace(sample->point, slot.size());
     std::vector<int> point_ids;
-    for (const auto& [point, unused] : by_point) point_ids.push_back(point);
+    for (const auto& [point, unused] : slot) point_ids.push_back(point);
     const double guess_m = OffsetGuess(group_samples, key.mode);
-    const double all_m = MostLikelyOffset(group_samples, model, guess_m);
+    // Each point's likelihood is tabulated once around the all-points fit; a subset's fit is
+    // then the argmin of a running sum.
+    TabulatedNll nll(point_ids.size(), MostLikelyOffset(group_samples, model, guess_m),
+                     kOffsetSearchSpanM, kGridStepM);
+    for (const CalibrationSample* sample : group_samples)
+      nll.Add(slot[sample->point], *sample, model);
+    std::vector<double> all = nll.Zero();
+    for (size_t i = 0; i < point_ids.size(); ++i) nll.Accumulate(i, 1.0, all);
+    const double all_m = nll.MostLikely(all);
     std::vector<size_t> schedule;
     for (size_t k = 1; k < point_ids.size(); k = std::max(k + 1, k * 5 / 4)) schedule.push_back(k);
     schedule.push_back(point_ids.size());
@@ -245,18 +275,11 @@ std::vector<PointsNeeded> PointsToTolerance(const std::vector<CalibrationSample>
         std::swap(point_ids[i - 1], point_ids[random.Next() % i]);
       }
       size_t settled_at = 0;
-      std::vector<const CalibrationSample*> subset;
+      std::vector<double> subset = nll.Zero();
       size_t taken = 0;
       for (size_t k : schedule) {
-        for (; taken < k; ++taken) {
-          const auto& more = by_point[point_ids[taken]];
-          subset.insert(subset.end(), more.begin(), more.end());
-        }
-        // All of them are the reference by definition (a refit in another order may differ in
-        // the last bits).
-        const bool within =
-            k == point_ids.size() ||
-            std::fabs(MostLikelyOffset(subset, model, guess_m) - all_m) <= tolerance_m;
+        for (; taken < k; ++taken) nll.Accumulate(slot[point_ids[taken]], 1.0, subset);
+        const bool within = std::fabs(nll.MostLikely(subset) - all_m) <= tolerance_m;
         if (!within)
           settled_at = 0;
         else if (settled_at == 0)
