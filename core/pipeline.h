@@ -86,7 +86,7 @@ struct Fix {
   int level = 0;
   double accuracy_m = 0.0;
   Estimate estimate;
-  std::vector<MacAddress> used;  // BSSIDs whose ranges went into this fix
+  std::vector<MacAddress> used;  // BSSIDs whose ranges or scan levels went into this fix
 };
 
 struct PipelineCounters {

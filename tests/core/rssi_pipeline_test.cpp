@@ -1,6 +1,8 @@
 // The pipeline with scan levels: RSSI only (no FTM), staleness, the nearest-AP baseline.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "core/locator.h"
 #include "core/pipeline.h"
 #include "core/replay_radio.h"
@@ -61,6 +63,7 @@ TEST(RssiPipelineTest, ScansAloneGiveFixesNearTheDevice) {
   EXPECT_DOUBLE_EQ(fix->t_s, 27.0);
   EXPECT_LT((fix->position_m - device.head<2>()).norm(), 2.0);
   EXPECT_EQ((*pipeline)->counters().rssi_used, 90u);
+  EXPECT_EQ(fix->used.size(), 9u);  // the APs whose levels went in (UsedAps on D-Bus)
   // No ranging is asked for.
   EXPECT_TRUE((*pipeline)->NextRequest(30.0, RadioCapabilities{}).targets.empty());
 }
@@ -90,9 +93,12 @@ TEST(RssiPipelineTest, StaleAndRepeatedLevelsAreNotUsed) {
   ScanEvent scan = ScanFrom(site, {8, 20, 1.2}, 10.0, options.rssi.model);
   scan.seen_s.assign(scan.bss.size(), 9.0);
   scan.seen_s[0] = 1.0;  // heard 9 s ago: older than MaxAgeSec (5 s)
-  ASSERT_TRUE((*pipeline)->OnScan(scan).has_value());
+  const auto fix = (*pipeline)->OnScan(scan);
+  ASSERT_TRUE(fix.has_value());
   EXPECT_EQ((*pipeline)->counters().rssi_used, 8u);
   EXPECT_EQ((*pipeline)->counters().rssi_stale, 1u);
+  EXPECT_EQ(fix->used.size(), 8u);
+  EXPECT_EQ(std::count(fix->used.begin(), fix->used.end(), scan.bss[0].bssid), 0);
   // The next scan reports the same cached entries (same last-seen time) and one fresh one.
   scan.t_s = 13.0;
   scan.seen_s.assign(scan.bss.size(), 9.0);
