@@ -36,7 +36,7 @@ double FirstTime(const core::Replay& replay) {
 
 BackendKey KeyOf(const DaemonOptions& o) {
   return BackendKey{o.backend, o.replay,   o.site,     o.sim_scenario, o.interface,
-                    o.speed,   o.sim_seed, o.sim_walk, o.replay_loop};
+                    o.speed,   o.sim_seed, o.sim_walk, o.replay_loop,  o.sim_ftm_responders};
 }
 
 Result<core::Site> ResolveSite(const DaemonOptions& options) {
@@ -72,6 +72,7 @@ Result<std::unique_ptr<Backend>> Backend::Open(const DaemonOptions& options, dou
     core::SimRadioOptions sim;
     sim.seed = static_cast<uint64_t>(options.sim_seed);
     sim.walk = options.sim_walk;
+    sim.ftm_responders = options.sim_ftm_responders;
     sim.start_time_s = host_now_s;
     RTTLOC_ASSIGN_OR_RETURN(std::unique_ptr<core::SimRadio> radio,
                             core::MakeSimRadio(options.sim_scenario, {}, sim));

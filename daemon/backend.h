@@ -27,6 +27,7 @@ struct BackendKey {
   double speed = 1.0;
   int sim_seed = 1, sim_walk = 1;
   bool replay_loop = true;
+  bool sim_ftm_responders = true;
   bool operator==(const BackendKey&) const = default;
 };
 BackendKey KeyOf(const DaemonOptions& options);

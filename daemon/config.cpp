@@ -156,6 +156,8 @@ void AddDaemonKeys(std::vector<Key>& k) {
                               [d](Config& c) -> int& { return d(c).sim_seed; }));
   k.push_back(IntegerKey<int>("Daemon", "SimWalk", 1, 1000,
                               [d](Config& c) -> int& { return d(c).sim_walk; }));
+  k.push_back(YesNoKey("Daemon", "SimFtmResponders",
+                       [d](Config& c) -> bool& { return d(c).sim_ftm_responders; }));
   k.push_back(
       StringKey("Daemon", "Interface", [d](Config& c) -> std::string& { return d(c).interface; }));
   k.push_back(StringKey(

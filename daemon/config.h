@@ -24,6 +24,7 @@ struct DaemonOptions {
   std::string sim_scenario = "boxstore";
   int sim_seed = 1;
   int sim_walk = 1;
+  bool sim_ftm_responders = true;  // no: the simulated APs are legacy ones, ranged one-sided
   std::string interface;        // nl80211: the Wi-Fi interface to range with; empty: the first able
   std::string bus = "system";   // system | session | a D-Bus address
   double fix_timeout_s = 10.0;  // ranging without a fix for this long: degraded

@@ -3,7 +3,8 @@
 learns them, saves them to its state file, and after kill -9 and a restart has them back at once
 (source "restored", the same values). A torn state file is set aside with one warning and the
 daemon runs on; another site's file is ignored; without a state directory nothing is written.
-`rttlocctl offsets` shows all of it through the public D-Bus API."""
+With legacy APs (`SimFtmResponders=no`) the ranges are one-sided and their ~2600 m offsets are
+learned. `rttlocctl offsets` shows all of it through the public D-Bus API."""
 import glob
 import json
 import os
@@ -43,6 +44,11 @@ class OffsetsStateTest(unittest.TestCase):
         site = harness.read_json(cls.site)
         assert not site.get("offsets"), "--no-offsets left offsets in the site file"
         cls.site_name = site["name"]
+        truth_dir = os.path.join(cls.sim_dir, "truth")
+        harness.run([harness.RTTLOC, "simulate", "--scenario", "boxstore", "--out", truth_dir,
+                     "--walks", "1", "--seconds", "1"], check=True, timeout=300)
+        cls.true_offsets = {key(o): o["offset_m"] for o in
+                            harness.read_json(os.path.join(truth_dir, "boxstore.site.json"))["offsets"]}
 
     @classmethod
     def tearDownClass(cls):
@@ -164,6 +170,37 @@ class OffsetsStateTest(unittest.TestCase):
         for k in saved:
             self.assertIn(rows[k]["source"], ("restored", "learned"), rows[k])
         self.assertEqual(restarted.stop(), 0, restarted.read_log())
+
+    def test_legacy_aps_are_ranged_one_sided_and_their_offsets_learned(self):
+        # The simulated APs do not answer 802.11mc: ranges are one-sided, raw ~2400-2700 m, and the
+        # site gives no offsets, so positions wait until self-calibration has initialised keys.
+        with open(self.config, "w") as f:
+            f.write("[Daemon]\nSimFtmResponders=no\n[Calibration]\nSaveIntervalSec=1\n")
+        daemon = self.start(LEARN_SPEED)
+        deadline = time.monotonic() + 150
+        while True:
+            if daemon.proc.poll() is not None:
+                self.fail(f"rttlocd exited ({daemon.proc.returncode}): {daemon.read_log()}")
+            rows = offsets(self.bus)
+            interior = [r for r in rows if r["oui"] == "a0:b1:c2" and r["source"] in LEARNED
+                        and r["n"] >= 300]
+            if len(interior) >= 3:
+                break
+            if time.monotonic() > deadline:
+                self.fail(f"no one-sided offsets learned from 300 results within 150 s: {rows}")
+            time.sleep(0.5)
+        self.assertTrue(all(r["mode"] == "one_sided" for r in rows), rows)
+        for row in interior:  # the store's own vendor, heard from 17 APs
+            error_m = abs(row["offset_m"] - self.true_offsets[key(row)])
+            print(f"\n{key(row)}: {row['n']} results, {error_m:.2f} m from the simulator's offset, "
+                  f"sd {row['sd_m']:.2f} m", file=sys.stderr)
+            self.assertLess(error_m, 5.0, row)
+            self.assertLess(error_m, 3.0 * row["sd_m"] + 1.0, row)
+        fix = json.loads(harness.ctl(self.bus, "position", "--json").stdout)
+        self.assertGreater(fix["UsedAps"], 0, fix)
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        saved = {key(e) for e in harness.read_json(self.state_file)["offsets"]}
+        self.assertTrue({key(r) for r in interior} <= saved, saved)
 
     def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):
         good = json.dumps({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
