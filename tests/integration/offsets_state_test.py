@@ -47,8 +47,8 @@ class OffsetsStateTest(unittest.TestCase):
         truth_dir = os.path.join(cls.sim_dir, "truth")
         harness.run([harness.RTTLOC, "simulate", "--scenario", "boxstore", "--out", truth_dir,
                      "--walks", "1", "--seconds", "1"], check=True, timeout=300)
-        cls.true_offsets = {key(o): o["offset_m"] for o in
-                            harness.read_json(os.path.join(truth_dir, "boxstore.site.json"))["offsets"]}
+        truth_site = harness.read_json(os.path.join(truth_dir, "boxstore.site.json"))
+        cls.true_offsets = {key(o): o["offset_m"] for o in truth_site["offsets"]}
 
     @classmethod
     def tearDownClass(cls):
