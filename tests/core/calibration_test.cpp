@@ -182,18 +182,24 @@ TEST(CalibrationTest, TwoSidedModelFitNeedsEnoughRanges) {
   EXPECT_NE(fit.error().message.find("200"), std::string::npos);
 }
 
+// A successful range on 5200 MHz.
+RangeResult Success(const MacAddress& bssid, RangingMode mode, double dist_m) {
+  RangeResult result;
+  result.bssid = bssid;
+  result.status = RangeStatus::kSuccess;
+  result.mode = mode;
+  result.freq_mhz = 5200;
+  result.dist_m = dist_m;
+  return result;
+}
+
 TEST(CalibrationTest, SamplesUseTruthAndThe3dDistance) {
   Site site = testing::OpenSite(20, 20);
   site.floors[0].z_m = 2.0;
   site.aps = {testing::MakeAp("a", 3, 4, 6.5, {"a0:b1:c2:00:00:01"})};
   Replay replay;
   replay.truth = {{0.0, {0, 0, 1.2}, 0}, {2.0, {2, 0, 1.2}, 0}};
-  RangeResult result;
-  result.bssid = site.aps[0].bssids[0];
-  result.status = RangeStatus::kSuccess;
-  result.mode = RangingMode::kOneSided;
-  result.freq_mhz = 5200;
-  result.dist_m = 2620.0;
+  const RangeResult result = Success(site.aps[0].bssids[0], RangingMode::kOneSided, 2620.0);
   RangeResult silent = result;
   silent.status = RangeStatus::kNoResponse;
   replay.ranges = {{1.0, {result, silent}}, {9.0, {result}}};  // t = 9 has no truth
@@ -214,12 +220,7 @@ TEST(CalibrationTest, ATruthHeightIsUsedAndSamplesAtOnePositionShareAPoint) {
   later.t_s = 1.0;
   TruthEvent elsewhere{2.0, {5, 4, 0}, 0, false};  // no z: the device height
   replay.truth = {at_ap_height, later, elsewhere};
-  RangeResult result;
-  result.bssid = site.aps[0].bssids[0];
-  result.status = RangeStatus::kSuccess;
-  result.mode = RangingMode::kOneSided;
-  result.freq_mhz = 5200;
-  result.dist_m = 2620.0;
+  const RangeResult result = Success(site.aps[0].bssids[0], RangingMode::kOneSided, 2620.0);
   replay.ranges = {{0.0, {result}}, {1.0, {result}}, {2.0, {result}}};
   const auto samples = CollectCalibrationSamples(site, replay, 1.5);
   ASSERT_EQ(samples.size(), 3u);
@@ -238,14 +239,8 @@ TEST(CalibrationTest, ClustersAreOneApNearOnePlace) {
   Replay replay;
   replay.truth = {
       {0.0, {1, 1, 1.2}, 0}, {1.0, {2, 2, 1.2}, 0}, {2.0, {1 + kClusterCellM, 1, 1.2}, 0}};
-  RangeResult a;
-  a.bssid = site.aps[0].bssids[0];
-  a.status = RangeStatus::kSuccess;
-  a.mode = RangingMode::kTwoSided;
-  a.freq_mhz = 5200;
-  a.dist_m = 5.0;
-  RangeResult b = a;
-  b.bssid = site.aps[1].bssids[0];
+  const RangeResult a = Success(site.aps[0].bssids[0], RangingMode::kTwoSided, 5.0);
+  const RangeResult b = Success(site.aps[1].bssids[0], RangingMode::kTwoSided, 5.0);
   replay.ranges = {{0.0, {a, b}}, {1.0, {a}}, {2.0, {a}}};
   const auto samples = CollectCalibrationSamples(site, replay, 1.2);
   ASSERT_EQ(samples.size(), 4u);
