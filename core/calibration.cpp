@@ -161,6 +161,12 @@ std::optional<std::pair<double, double>> ClusterBootstrapInterval(
   return std::make_pair(PercentileOfSorted(best_m, 0.025), PercentileOfSorted(best_m, 0.975));
 }
 
+size_t CountClusters(const std::vector<const CalibrationSample*>& samples) {
+  std::set<int64_t> clusters;
+  for (const CalibrationSample* sample : samples) clusters.insert(sample->cluster);
+  return clusters.size();
+}
+
 // Samples of one AP near one place: (group, AP, kClusterCellM cell, level) packed into one number.
 int64_t ClusterOf(int group, size_t ap_index, const Eigen::Vector3d& device_m, int level) {
   const auto cell = [](double v_m) {
@@ -229,9 +235,7 @@ std::vector<OffsetFit> FitOffsets(const std::vector<CalibrationSample>& samples,
     OffsetFit fit = FitOneOffset(group_samples, model, OffsetGuess(group_samples, key.mode));
     fit.key = key;
     fit.group = group;
-    std::set<int64_t> clusters;
-    for (const CalibrationSample* sample : group_samples) clusters.insert(sample->cluster);
-    fit.clusters = clusters.size();
+    fit.clusters = CountClusters(group_samples);
     if (const auto interval =
             ClusterBootstrapInterval(group_samples, model, fit.offset_m, bootstrap_draws, random)) {
       fit.ci95_low_m = std::min(fit.ci95_low_m, interval->first);
@@ -313,6 +317,7 @@ std::vector<OffsetFit> MedianOffsets(const std::vector<CalibrationSample>& sampl
     fit.group = group_key.first;
     fit.key = group_key.second;
     fit.n = excess.size();
+    fit.clusters = CountClusters(group_samples);
     fit.offset_m = PercentileOfSorted(excess, 0.5);
     // Ranks n/2 -+ 1.96 sqrt(n)/2 bound the median with 95% confidence.
     const double half_width = 0.98 * std::sqrt(static_cast<double>(fit.n));
