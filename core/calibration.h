@@ -50,10 +50,11 @@ struct OffsetFit {
 
 // Maximum-likelihood offset for every (group, key) present, under the model of the key's mode,
 // with its interval (`bootstrap_draws` 0: the profile interval alone).
+inline constexpr int kOffsetBootstrapDraws = 200;
 std::vector<OffsetFit> FitOffsets(const std::vector<CalibrationSample>& samples,
                                   const ObservationModel& one_sided,
-                                  const ObservationModel& two_sided, int bootstrap_draws = 200,
-                                  uint64_t seed = 1);
+                                  const ObservationModel& two_sided,
+                                  int bootstrap_draws = kOffsetBootstrapDraws, uint64_t seed = 1);
 
 // How many known points a survey needs before the offset of a (group, key) stays within
 // `tolerance_m` of the fit from all its points: over `orderings` random orders of the points, the

@@ -175,9 +175,11 @@ int Run(const CalibrateArgs& args) {
     }
     const core::OneSidedModel one_sided_model(config.pipeline.one_sided);
     const core::TwoSidedRatioModel two_sided_model(two_sided);
+    // Only the last round's intervals are reported.
+    const int draws = round + 1 == args.iterations ? core::kOffsetBootstrapDraws : 0;
     offsets = args.estimator == "median"
                   ? core::MedianOffsets(samples)
-                  : core::FitOffsets(samples, one_sided_model, two_sided_model);
+                  : core::FitOffsets(samples, one_sided_model, two_sided_model, draws);
     for (const core::OffsetFit& fit : offsets) SetOffset(fitted_sites[fit.group], fit);
   }
   if (args.self) out["iterations"] = args.iterations;
