@@ -62,8 +62,8 @@ if have_daemon; then
     dev=/org/rttloc/Locator1/Device/$(cat /sys/class/net/$sta/ifindex)
     n=0
     until [ -n "$(prop "$dev" Device FtmInitiator)" ] || [ "$n" -gt 50 ]; do n=$((n + 1)); sleep 0.2; done
-    caps="$(prop "$dev" Device FtmInitiator); $(prop "$dev" Device MaxPeers); $(prop "$dev" Device Bandwidths)"
-    echo "INFO busctl: $dev FtmInitiator; MaxPeers; Bandwidths: $caps"
+    caps="$(prop "$dev" Device FtmInitiator); $(prop "$dev" Device MaxPeers); $(prop "$dev" Device Bandwidths); $(prop "$dev" Device RangingModes)"
+    echo "INFO busctl: $dev FtmInitiator; MaxPeers; Bandwidths; RangingModes: $caps"
     sleep 25
     echo "INFO busctl: Manager.State $(prop /org/rttloc/Locator1 Manager State)"
     busctl --address="$bus" call org.rttloc.Locator1 /org/rttloc/Locator1 org.rttloc.Locator1.Manager GetPosition \
@@ -80,7 +80,8 @@ if have_daemon; then
             else printf "%.4f", (x - tx) * (x - tx) + (y - ty) * (y - ty) }')
     # (busybox awk has no sqrt: compare the squared error with (2 m)^2.)
     echo "INFO squared position error ${err:-none} m^2"
-    if [ "$caps" = 'b true; u 4; as 4 "20-noht" "20" "40" "80"' ] && [ -n "$err" ] && [ "$err" != none ] &&
+    # hwsim's PMSR radio measures 802.11mc only: RangingModes is two-sided alone.
+    if [ "$caps" = 'b true; u 4; as 4 "20-noht" "20" "40" "80"; as 1 "two_sided"' ] && [ -n "$err" ] && [ "$err" != none ] &&
        awk -v e="$err" 'BEGIN { exit !(e < 4.0) }'; then
       pass "$name"
     else
@@ -91,8 +92,10 @@ if have_daemon; then
     rec=/tmp/session.replay.jsonl
     ranges=$(grep '"type":"range"' "$rec" 2>/dev/null | grep -c '"status":"success"')
     echo "INFO --record: $(grep -c '' "$rec" 2>/dev/null) lines, $ranges with successful ranges; first: $(head -1 "$rec" 2>/dev/null)"
+    seen=$(grep '"type":"scan"' "$rec" 2>/dev/null | grep -c '"seen_s":')
+    echo "INFO --record: $seen scan lines carry the kernel's last-seen times (seen_s)"
     if head -1 "$rec" | grep -q '"format":"rttloc-replay"' && [ "${ranges:-0}" -ge 10 ] &&
-       grep '"type":"scan"' "$rec" | grep -q '02:00:00:00:03:00'; then
+       grep '"type":"scan"' "$rec" | grep -q '02:00:00:00:03:00' && [ "${seen:-0}" -ge 1 ]; then
       pass "6.12 rttlocd --record writes the session as a replay"
     else
       fail "6.12 rttlocd --record writes the session as a replay" "see above"; head -3 "$rec" | sed 's/^/INFO   /'
