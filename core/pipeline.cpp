@@ -284,11 +284,12 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     levels.push_back(pending.level);
     if (!rssi_in_grid) continue;
     if (options_.ftm_enabled && rssi.use == RssiUse::kUnanswered) {
-      // An AP that answers FTM gives far better evidence; its level would mostly repeat it.
+      // An AP that answers FTM gives far better evidence; its level would mostly repeat it. An
+      // answer whose offset is not known yet (a one-sided key still initialising) gives none.
       bool answered = false;
       for (const ApRecord& record : aps_.records()) {
         answered |= record.ap_index == pending.level.ap_index && record.last_success_s &&
-                    t_s - *record.last_success_s <= rssi.answered_within_s;
+                    record.offset_m && t_s - *record.last_success_s <= rssi.answered_within_s;
       }
       if (answered) continue;
     }
