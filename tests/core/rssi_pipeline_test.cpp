@@ -86,6 +86,41 @@ TEST(RssiPipelineTest, WithFtmScansWaitForTheNextEpoch) {
   EXPECT_EQ((*pipeline)->counters().rssi_used, 9u);
 }
 
+// Under `unanswered`, an AP's level stays out while its FTM answers are usable; a one-sided answer
+// whose offset is still unknown (its key initialising) is not usable, so the level goes in.
+TEST(RssiPipelineTest, AnAnswerWithoutAnOffsetDoesNotKeepTheLevelOut) {
+  for (const bool offset_known : {false, true}) {
+    Site site = NineAps();
+    if (offset_known) {
+      site.offsets.push_back(
+          {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+    }
+    PipelineOptions options = RssiOnly();
+    options.ftm_enabled = true;
+    options.rssi.use = RssiUse::kUnanswered;
+    options.self_calibration.enabled = false;  // the unknown offsets stay unknown
+    auto pipeline = Pipeline::Create(site, options);
+    ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+    const Eigen::Vector3d device(8, 20, 1.2);
+    EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, device, 0.0, options.rssi.model)));
+    RangeEvent ranges;
+    ranges.t_s = 0.25;
+    for (const SiteAp& ap : site.aps) {
+      RangeResult result;
+      result.bssid = ap.bssids[0];
+      result.status = RangeStatus::kSuccess;
+      result.mode = RangingMode::kOneSided;
+      result.freq_mhz = 5180;
+      result.dist_m = 2600.0 + OneSidedMean(OneSidedModelParams{}, (ap.position - device).norm());
+      ranges.results.push_back(result);
+    }
+    const auto fix = (*pipeline)->OnRange(ranges);
+    ASSERT_TRUE(fix.has_value()) << offset_known;
+    EXPECT_EQ((*pipeline)->counters().used, offset_known ? 9u : 0u);
+    EXPECT_EQ((*pipeline)->counters().rssi_used, offset_known ? 0u : 9u);
+  }
+}
+
 TEST(RssiPipelineTest, StaleAndRepeatedLevelsAreNotUsed) {
   const Site site = NineAps();
   const PipelineOptions options = RssiOnly();
