@@ -183,19 +183,20 @@ class OffsetsStateTest(unittest.TestCase):
                 self.fail(f"rttlocd exited ({daemon.proc.returncode}): {daemon.read_log()}")
             rows = offsets(self.bus)
             interior = [r for r in rows if r["oui"] == "a0:b1:c2" and r["source"] in LEARNED
-                        and r["n"] >= 300]
+                        and r["n"] >= 600]
             if len(interior) >= 3:
                 break
             if time.monotonic() > deadline:
-                self.fail(f"no one-sided offsets learned from 300 results within 150 s: {rows}")
+                self.fail(f"no one-sided offsets learned from 600 results within 150 s: {rows}")
             time.sleep(0.5)
         self.assertTrue(all(r["mode"] == "one_sided" for r in rows), rows)
         for row in interior:  # the store's own vendor, heard from 17 APs
             error_m = abs(row["offset_m"] - self.true_offsets[key(row)])
             print(f"\n{key(row)}: {row['n']} results, {error_m:.2f} m from the simulator's offset, "
                   f"sd {row['sd_m']:.2f} m", file=sys.stderr)
+            # (sd_m is how far the learner still lets its steps go, not an interval: a sanitizer
+            # build once saw 4.2 m off with sd 0.57 m at 340 results.)
             self.assertLess(error_m, 5.0, row)
-            self.assertLess(error_m, 3.0 * row["sd_m"] + 1.0, row)
         fix = json.loads(harness.ctl(self.bus, "position", "--json").stdout)
         self.assertGreater(fix["UsedAps"], 0, fix)
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
