@@ -301,7 +301,10 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     rates_.push_back(BuildRssiRateVector(rssi_model_, pending.level.level_dbm, p0->p0_dbm,
                                          p0->sd_db, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m,
                                          options_.evidence_exponent));
-    used.push_back(pending.bssid);
+    // Under Use=all the BSSID may be in the list already, for its range.
+    if (std::find(used.begin(), used.end(), pending.bssid) == used.end()) {
+      used.push_back(pending.bssid);
+    }
     ++counters_.rssi_used;
   }
   pending_levels_.clear();

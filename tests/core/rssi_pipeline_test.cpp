@@ -121,6 +121,40 @@ TEST(RssiPipelineTest, AnAnswerWithoutAnOffsetDoesNotKeepTheLevelOut) {
   }
 }
 
+// Under `all`, an AP whose range and level both went in is listed once in the fix's `used`.
+TEST(RssiPipelineTest, UnderAllAnApWithARangeAndALevelIsUsedOnce) {
+  Site site = NineAps();
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  PipelineOptions options = RssiOnly();
+  options.ftm_enabled = true;
+  options.rssi.use = RssiUse::kAll;
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  const Eigen::Vector3d device(8, 20, 1.2);
+  EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, device, 0.0, options.rssi.model)));
+  RangeEvent ranges;
+  ranges.t_s = 0.25;
+  for (int i = 0; i < 3; ++i) {
+    RangeResult result;
+    result.bssid = site.aps[i].bssids[0];
+    result.status = RangeStatus::kSuccess;
+    result.mode = RangingMode::kOneSided;
+    result.freq_mhz = 5180;
+    result.dist_m =
+        2600.0 + OneSidedMean(OneSidedModelParams{}, (site.aps[i].position - device).norm());
+    ranges.results.push_back(result);
+  }
+  const auto fix = (*pipeline)->OnRange(ranges);
+  ASSERT_TRUE(fix.has_value());
+  EXPECT_EQ((*pipeline)->counters().used, 3u);
+  EXPECT_EQ((*pipeline)->counters().rssi_used, 9u);
+  EXPECT_EQ(fix->used.size(), 9u);
+  for (const SiteAp& ap : site.aps) {
+    EXPECT_EQ(std::count(fix->used.begin(), fix->used.end(), ap.bssids[0]), 1) << ap.id;
+  }
+}
+
 TEST(RssiPipelineTest, StaleAndRepeatedLevelsAreNotUsed) {
   const Site site = NineAps();
   const PipelineOptions options = RssiOnly();
