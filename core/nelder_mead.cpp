@@ -84,7 +84,8 @@ double MinimizeScan(const std::function<double(double)>& f, double low, double h
   const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
   double a = b_end - ratio * (b_end - a_end), b = a_end + ratio * (b_end - a_end);
   double value_a = f(a), value_b = f(b);
-  for (int i = 0; i < 40; ++i) {
+  // Down to a thousandth of the scan's step: finer than any caller resolves.
+  while (b_end - a_end > 1e-3 * coarse_step) {
     if (value_a < value_b) {
       b_end = b, b = a, value_b = value_a, a = b_end - ratio * (b_end - a_end), value_a = f(a);
     } else {

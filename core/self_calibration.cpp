@@ -18,6 +18,11 @@ constexpr double kDistanceBinM = 0.5;
 constexpr double kOneSidedSearchLowM = 0.0, kOneSidedSearchHighM = 3000.0;
 constexpr double kTwoSidedSearchLowM = -10.0, kTwoSidedSearchHighM = 10.0;
 
+// The refit's likelihood table: its step, and how far it reaches beyond a refit's search so the
+// offset can move a while before the table is rebuilt around it.
+constexpr double kNllStepM = 0.1;
+constexpr double kNllMarginM = 10.0;
+
 }  // namespace
 
 Result<void> SelfCalibrationOptions::Validate() const {
@@ -193,21 +198,53 @@ void SelfCalibrator::Initialise(KeyState& state) {
   state.usable = true;
   // Learning starts afresh: the samples kept are those with a distance.
   std::erase_if(state.samples, [](const Sample& sample) { return sample.distance_m < 0.0; });
+  state.nll.clear();
   state.since_refit = 0;
 }
 
-void SelfCalibrator::Refit(KeyState& state) {
+double SelfCalibrator::RefitReachM() const { return std::max(10.0, 4.0 * options_.max_step_m); }
+
+void SelfCalibrator::AddToNll(KeyState& state, const Sample& sample, double sign) const {
   const ObservationModel& model = ModelFor(state.learned.key.mode);
-  auto nll = [&](double offset) {
-    double total = 0.0;
-    for (const Sample& sample : state.samples) {
-      total -= std::log(model.Density(sample.measured_m - offset, sample.distance_m));
-    }
-    return total;
-  };
+  for (size_t k = 0; k < state.nll.size(); ++k) {
+    const double offset = state.nll_low_m + static_cast<double>(k) * kNllStepM;
+    state.nll[k] -= sign * std::log(model.Density(sample.measured_m - offset, sample.distance_m));
+  }
+}
+
+void SelfCalibrator::RebuildNll(KeyState& state, double centre_m) const {
+  const double half_m = RefitReachM() + kNllMarginM;
+  state.nll_low_m = centre_m - half_m;
+  state.nll.assign(static_cast<size_t>(std::lround(2.0 * half_m / kNllStepM)) + 1, 0.0);
+  for (const Sample& sample : state.samples) AddToNll(state, sample, 1.0);
+}
+
+void SelfCalibrator::Refit(KeyState& state) {
+  // The maximum-likelihood offset of the window's samples within reach of the current one: the
+  // table's best entry, refined by the parabola through it and its neighbours.
   const double current = state.learned.offset_m;
-  const double reach = std::max(10.0, 4.0 * options_.max_step_m);
-  const double best = MinimizeScan(nll, current - reach, current + reach, 0.1);
+  const double reach = RefitReachM();
+  const double table_high_m =
+      state.nll_low_m + static_cast<double>(state.nll.size() - 1) * kNllStepM;
+  if (state.nll.empty() || current - reach < state.nll_low_m || current + reach > table_high_m) {
+    RebuildNll(state, current);
+  }
+  const auto first =
+      static_cast<size_t>(std::ceil((current - reach - state.nll_low_m) / kNllStepM));
+  const auto last =
+      std::min(state.nll.size() - 1,
+               static_cast<size_t>(std::floor((current + reach - state.nll_low_m) / kNllStepM)));
+  size_t best_k = first;
+  for (size_t k = first; k <= last; ++k) {
+    if (state.nll[k] < state.nll[best_k]) best_k = k;
+  }
+  double best = state.nll_low_m + static_cast<double>(best_k) * kNllStepM;
+  if (best_k > first && best_k < last) {
+    const double left = state.nll[best_k - 1], middle = state.nll[best_k],
+                 right = state.nll[best_k + 1];
+    const double curvature = left - 2.0 * middle + right;
+    if (curvature > 0.0) best += 0.5 * kNllStepM * (left - right) / curvature;
+  }
   const double step = std::clamp(best - current, -options_.max_step_m, options_.max_step_m);
   state.learned.offset_m = current + step;
   // Steps shrink as the offset settles: so does the doubt about it.
@@ -246,8 +283,13 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       continue;
     }
     if (!confident) continue;
-    state.samples.push_back({range.ap_index, range.measured_m, distance_m});
-    while (state.samples.size() > options_.window) state.samples.pop_front();
+    const Sample sample{range.ap_index, range.measured_m, distance_m};
+    state.samples.push_back(sample);
+    AddToNll(state, sample, 1.0);
+    while (state.samples.size() > options_.window) {
+      AddToNll(state, state.samples.front(), -1.0);
+      state.samples.pop_front();
+    }
     if (++state.since_refit >= options_.refit_every) Refit(state);
   }
 }
@@ -268,6 +310,7 @@ void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
     state.learned.source = OffsetSource::kRestored;
     state.usable = true;
     state.samples.clear();
+    state.nll.clear();
     state.since_refit = 0;
   }
 }

@@ -130,6 +130,11 @@ class SelfCalibrator {
     std::deque<Sample> samples;
     size_t since_refit = 0;
     bool usable = false;  // its ranges may go into the filter
+    // The learning samples' negative log-likelihood at offsets nll_low_m + k * kNllStepM, kept up
+    // to date as samples come and go, so that a refit costs no more than an epoch's ranges (a
+    // refit over the whole window took 37 ms). Empty until the first refit builds it.
+    std::vector<double> nll;
+    double nll_low_m = 0.0;
   };
   // The prior of a key never seen: usable at once for two-sided keys.
   LearnedOffset PriorOffset(const OffsetKey& key) const;
@@ -138,6 +143,9 @@ class SelfCalibrator {
   double Prior(const OffsetKey& key) const;
   void Initialise(KeyState& state);
   void Refit(KeyState& state);
+  void AddToNll(KeyState& state, const Sample& sample, double sign) const;
+  void RebuildNll(KeyState& state, double centre_m) const;
+  double RefitReachM() const;
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);
 

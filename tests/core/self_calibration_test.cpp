@@ -122,6 +122,40 @@ TEST_F(SelfCalibrationTest, LearningWithGoodFixesConvergesInBoundedSteps) {
   EXPECT_GE(calibrator.Offsets()[0].n, 100u + 900u);
 }
 
+// A refit reads the window's likelihood from a table kept up to date sample by sample: after the
+// window has slid on many times, and the offset has moved far enough for the table to be rebuilt,
+// the offset is still the maximum-likelihood one of the window's samples, found by brute force.
+TEST_F(SelfCalibrationTest, TheRefitIsTheWindowsMaximumLikelihoodOffset) {
+  SelfCalibrationOptions options;
+  options.window = 40;
+  options.refit_every = 8;  // one refit at the end of every epoch of eight ranges
+  SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2640.0, 100, OffsetSource::kLearned, false, 5.0}});  // 28 m off
+  std::vector<std::pair<double, double>> fed;  // (range, distance)
+  for (int e = 0; e < 150; ++e) {
+    const Eigen::Vector2d device = AnywhereOnTheFloor();
+    std::vector<ObservedRange> ranges;
+    for (int ap = 0; ap < 8; ++ap) {
+      ranges.push_back({kMain, ap, Range(ap, device, 2612.0, 0.05)});
+      const Eigen::Vector3d at(device.x(), device.y(), 1.2);
+      fed.emplace_back(ranges.back().measured_m, (at - site_.aps[ap].position).norm());
+    }
+    calibrator.Observe(0.25 * e, ranges, PriorFix{0.25 * e, device, 1.2, 1.0});
+  }
+  auto nll = [&](double offset) {
+    double total = 0.0;
+    for (size_t i = fed.size() - options.window; i < fed.size(); ++i)
+      total -= std::log(one_sided_.Density(fed[i].first - offset, fed[i].second));
+    return total;
+  };
+  double best = 2600.0;
+  for (double o = 2600.0; o <= 2625.0; o += 0.001) {
+    if (nll(o) < nll(best)) best = o;
+  }
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, best, 0.02);
+  EXPECT_NEAR(best, 2612.0, 1.5);
+}
+
 TEST_F(SelfCalibrationTest, OutliersAndUnconfidentFixesDoNotMoveIt) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
   calibrator.Restore({{kMain, 2612.0, 100, OffsetSource::kLearned, false, 1.0}});
