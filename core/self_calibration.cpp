@@ -20,8 +20,8 @@ constexpr double kTwoSidedSearchLowM = -10.0, kTwoSidedSearchHighM = 10.0;
 
 // The refit's likelihood table: its step, and how far it reaches beyond a refit's search so the
 // offset can move a while before the table is rebuilt around it.
-constexpr double kNllStepM = 0.1;
-constexpr double kNllMarginM = 10.0;
+constexpr double kNllStepM = 0.25;
+constexpr double kNllMarginM = 5.0;
 
 }  // namespace
 
