@@ -50,6 +50,25 @@ ScanEvent ScanFrom(const Site& site, const Eigen::Vector3d& device, double t_s,
   return scan;
 }
 
+// One-sided ranges at `t_s` from `device` to the first `aps` APs, offset 2600 m, at the model's
+// mean.
+RangeEvent OneSidedRangesFrom(const Site& site, const Eigen::Vector3d& device, double t_s,
+                              size_t aps) {
+  RangeEvent ranges;
+  ranges.t_s = t_s;
+  for (size_t i = 0; i < aps && i < site.aps.size(); ++i) {
+    RangeResult result;
+    result.bssid = site.aps[i].bssids[0];
+    result.status = RangeStatus::kSuccess;
+    result.mode = RangingMode::kOneSided;
+    result.freq_mhz = 5180;
+    result.dist_m =
+        2600.0 + OneSidedMean(OneSidedModelParams{}, (site.aps[i].position - device).norm());
+    ranges.results.push_back(result);
+  }
+  return ranges;
+}
+
 TEST(RssiPipelineTest, ScansAloneGiveFixesNearTheDevice) {
   const Site site = NineAps();
   const PipelineOptions options = RssiOnly();
@@ -103,17 +122,7 @@ TEST(RssiPipelineTest, AnAnswerWithoutAnOffsetDoesNotKeepTheLevelOut) {
     ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
     const Eigen::Vector3d device(8, 20, 1.2);
     EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, device, 0.0, options.rssi.model)));
-    RangeEvent ranges;
-    ranges.t_s = 0.25;
-    for (const SiteAp& ap : site.aps) {
-      RangeResult result;
-      result.bssid = ap.bssids[0];
-      result.status = RangeStatus::kSuccess;
-      result.mode = RangingMode::kOneSided;
-      result.freq_mhz = 5180;
-      result.dist_m = 2600.0 + OneSidedMean(OneSidedModelParams{}, (ap.position - device).norm());
-      ranges.results.push_back(result);
-    }
+    const RangeEvent ranges = OneSidedRangesFrom(site, device, 0.25, site.aps.size());
     const auto fix = (*pipeline)->OnRange(ranges);
     ASSERT_TRUE(fix.has_value()) << offset_known;
     EXPECT_EQ((*pipeline)->counters().used, offset_known ? 9u : 0u);
@@ -133,18 +142,7 @@ TEST(RssiPipelineTest, UnderAllAnApWithARangeAndALevelIsUsedOnce) {
   ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
   const Eigen::Vector3d device(8, 20, 1.2);
   EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, device, 0.0, options.rssi.model)));
-  RangeEvent ranges;
-  ranges.t_s = 0.25;
-  for (int i = 0; i < 3; ++i) {
-    RangeResult result;
-    result.bssid = site.aps[i].bssids[0];
-    result.status = RangeStatus::kSuccess;
-    result.mode = RangingMode::kOneSided;
-    result.freq_mhz = 5180;
-    result.dist_m =
-        2600.0 + OneSidedMean(OneSidedModelParams{}, (site.aps[i].position - device).norm());
-    ranges.results.push_back(result);
-  }
+  const RangeEvent ranges = OneSidedRangesFrom(site, device, 0.25, 3);
   const auto fix = (*pipeline)->OnRange(ranges);
   ASSERT_TRUE(fix.has_value());
   EXPECT_EQ((*pipeline)->counters().used, 3u);
