@@ -140,11 +140,16 @@ int main(int argc, char** argv) {
   std::string rttlocd = "rttlocd";
   double seconds = 120, warmup = 20;
   std::string scenario = "boxstore";
+  std::string site;  // default: the scenario's own, offsets included
+  bool legacy_aps = false;
   bool json = false;
   app.add_option("--rttlocd", rttlocd, "the rttlocd to measure");
   app.add_option("--seconds", seconds, "length of the measured (steady) window");
   app.add_option("--warmup", warmup, "seconds before it (start-up, first scans, convergence)");
   app.add_option("--scenario", scenario, "sim scenario");
+  app.add_option("--site", site,
+                 "site file for rttlocd (one without offsets measures self-calibration)");
+  app.add_flag("--legacy-aps", legacy_aps, "simulated APs answer one-sided only");
   app.add_flag("--json", json, "one JSON object");
   CLI11_PARSE(app, argc, argv);
 
@@ -152,14 +157,16 @@ int main(int argc, char** argv) {
   const std::string dir = mkdtemp(dir_template);
   const std::string address = "unix:path=" + dir + "/bus";
   const std::string conf = dir + "/rttlocd.conf";
-  std::ofstream(conf) << "[Daemon]\nBackend=sim\nSimScenario=" << scenario << "\n";
+  std::ofstream(conf) << "[Daemon]\nBackend=sim\nSimScenario=" << scenario
+                      << "\nSimFtmResponders=" << (legacy_aps ? "no" : "yes") << "\n";
   const pid_t bus_pid =
       Spawn({"dbus-daemon", "--session", "--nofork", "--nopidfile", "--address=" + address},
             dir + "/dbus.log");
   struct stat st {};
   for (int i = 0; i < 200 && stat((dir + "/bus").c_str(), &st) != 0; ++i) usleep(25'000);
-  const pid_t daemon_pid =
-      Spawn({rttlocd, "--config", conf, "--bus", address}, dir + "/rttlocd.log");
+  std::vector<std::string> daemon_args = {rttlocd, "--config", conf, "--bus", address};
+  if (!site.empty()) daemon_args.insert(daemon_args.end(), {"--site", site});
+  const pid_t daemon_pid = Spawn(daemon_args, dir + "/rttlocd.log");
   int status = 1;
   auto finish = [&](int code) {
     Stop(daemon_pid);
