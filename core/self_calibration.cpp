@@ -224,11 +224,10 @@ void SelfCalibrator::Refit(KeyState& state) {
   // table's best entry, refined by the parabola through it and its neighbours.
   const double current = state.learned.offset_m;
   const double reach = RefitReachM();
-  const double table_high_m =
-      state.nll_low_m + static_cast<double>(state.nll.size() - 1) * kNllStepM;
-  if (state.nll.empty() || current - reach < state.nll_low_m || current + reach > table_high_m) {
-    RebuildNll(state, current);
-  }
+  const bool covered =
+      !state.nll.empty() && current - reach >= state.nll_low_m &&
+      current + reach <= state.nll_low_m + static_cast<double>(state.nll.size() - 1) * kNllStepM;
+  if (!covered) RebuildNll(state, current);
   const auto first =
       static_cast<size_t>(std::ceil((current - reach - state.nll_low_m) / kNllStepM));
   const auto last =
