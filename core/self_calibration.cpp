@@ -17,6 +17,8 @@ constexpr double kDistanceBinM = 0.5;
 // Where an initial offset is searched for, per mode.
 constexpr double kOneSidedSearchLowM = 0.0, kOneSidedSearchHighM = 3000.0;
 constexpr double kTwoSidedSearchLowM = -10.0, kTwoSidedSearchHighM = 10.0;
+// An initialisation from fixes searches this far either side of the ranges' median excess.
+constexpr double kFixInitWindowM = 150.0;
 
 // The refit's likelihood table: its step, and how far it reaches beyond a refit's search so the
 // offset can move a while before the table is rebuilt around it.
@@ -166,7 +168,20 @@ void SelfCalibrator::Initialise(KeyState& state) {
       }
       return total;
     };
-    offset = MinimizeScan(nll, low, high, 0.5);
+    // Most ranges put the offset near range - distance: the scan need only cover the median of
+    // that +-kFixInitWindowM (on the same 0.5 m lattice as the whole search), not 3000 m, which
+    // took an epoch 7-11 ms.
+    std::vector<double> implied;
+    for (const Sample& sample : state.samples) {
+      if (sample.distance_m >= 0.0) implied.push_back(sample.measured_m - sample.distance_m);
+    }
+    const auto middle = implied.begin() + static_cast<std::ptrdiff_t>(implied.size() / 2);
+    std::nth_element(implied.begin(), middle, implied.end());
+    constexpr double kScanStepM = 0.5;
+    const double scan_low = std::max(
+        low, low + kScanStepM * std::floor((*middle - kFixInitWindowM - low) / kScanStepM));
+    const double scan_high = std::min(high, *middle + kFixInitWindowM);
+    offset = MinimizeScan(nll, scan_low, std::max(scan_low, scan_high), kScanStepM);
     state.learned.sd_m = options_.fix_init_sd_m;
   } else {
     std::vector<const std::vector<float>*> mixtures;

@@ -105,6 +105,18 @@ TEST_F(SelfCalibrationTest, AFarFromPriorApIsFoundAndMarkedAsAGrossMismatch) {
   EXPECT_NEAR(offsets[0].offset_m, 455.0, 3.0);
 }
 
+// An initialisation from fixes searches around the ranges' median excess: a third of wild ranges
+// (up to 200 m long) must not pull it away from the maximum-likelihood offset.
+TEST_F(SelfCalibrationTest, AnInitialisationFromFixesIgnoresWildRanges) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  Feed(calibrator, 8, 2612.0, /*fixes=*/true, /*wild=*/0.33);  // 64 ranges: initialised
+  const auto offsets = calibrator.Offsets();
+  ASSERT_EQ(offsets.size(), 1u);
+  EXPECT_EQ(offsets[0].source, OffsetSource::kInitialised);
+  EXPECT_NEAR(offsets[0].offset_m, 2612.0, 3.0);
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->sd_m, SelfCalibrationOptions{}.fix_init_sd_m);
+}
+
 TEST_F(SelfCalibrationTest, LearningWithGoodFixesConvergesInBoundedSteps) {
   SelfCalibrationOptions options;
   SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
