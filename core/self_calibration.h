@@ -11,9 +11,10 @@
 //     AP far from the prior (a 450 m one) is found; one more than `mismatch_m` from the prior is
 //     marked as a gross mismatch (re-initialised from the data). If enough of the collected ranges
 //     came while the filter already had confident fixes (from other keys), the initial offset is
-//     instead the maximum-likelihood one given those fixes, over the same range of offsets: the
-//     floor mixture is only for the very start, and only for keys heard from many APs (a few APs
-//     the walk stays near, or far from, would bias it). A new offset is uncertain: its ranges'
+//     instead the maximum-likelihood one given those fixes, searched within 150 m of the ranges'
+//     median of range minus distance (which a 450 m AP's ranges also point to): the floor
+//     mixture is only for the very start, and only for keys heard from many APs (a few APs the
+//     walk stays near, or far from, would bias it). A new offset is uncertain: its ranges'
 //     likelihoods are widened by its sd (30 m after a floor initialisation, 10 m after one from
 //     fixes), which shrinks as learning's steps get small, so a wrong start cannot drag the filter
 //     while the other keys correct it.
