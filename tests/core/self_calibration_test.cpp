@@ -160,9 +160,9 @@ TEST_F(SelfCalibrationTest, TheRefitIsTheWindowsMaximumLikelihoodOffset) {
       total -= std::log(one_sided_.Density(fed[i].first - offset, fed[i].second));
     return total;
   };
-  double best = 2600.0;
+  double best = 2600.0, best_nll = nll(best);
   for (double o = 2600.0; o <= 2625.0; o += 0.001) {
-    if (nll(o) < nll(best)) best = o;
+    if (const double value = nll(o); value < best_nll) best = o, best_nll = value;
   }
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, best, 0.02);
   EXPECT_NEAR(best, 2612.0, 1.5);
