@@ -219,19 +219,39 @@ void SelfCalibrator::Initialise(KeyState& state) {
 
 double SelfCalibrator::RefitReachM() const { return std::max(10.0, 4.0 * options_.max_step_m); }
 
-void SelfCalibrator::AddToNll(KeyState& state, const Sample& sample, double sign) const {
+void SelfCalibrator::AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
+                              size_t last) const {
   const ObservationModel& model = ModelFor(state.learned.key.mode);
-  for (size_t k = 0; k < state.nll.size(); ++k) {
+  for (size_t k = first; k < last; ++k) {
     const double offset = state.nll_low_m + static_cast<double>(k) * kNllStepM;
     state.nll[k] -= sign * std::log(model.Density(sample.measured_m - offset, sample.distance_m));
   }
 }
 
-void SelfCalibrator::RebuildNll(KeyState& state, double centre_m) const {
+void SelfCalibrator::RecentreNll(KeyState& state, double centre_m) const {
   const double half_m = RefitReachM() + kNllMarginM;
-  state.nll_low_m = centre_m - half_m;
-  state.nll.assign(static_cast<size_t>(std::lround(2.0 * half_m / kNllStepM)) + 1, 0.0);
-  for (const Sample& sample : state.samples) AddToNll(state, sample, 1.0);
+  const auto size = static_cast<ptrdiff_t>(std::lround(2.0 * half_m / kNllStepM)) + 1;
+  // The new table stays on the old one's lattice, so the entries both cover are kept and only
+  // the new ones are summed over the window: a move costs the window times the entries it adds.
+  ptrdiff_t shift = size;
+  if (!state.nll.empty()) {
+    shift = std::lround((centre_m - half_m - state.nll_low_m) / kNllStepM);
+  }
+  if (state.nll.empty() || std::abs(shift) >= size) {
+    state.nll_low_m = centre_m - half_m;
+    state.nll.assign(static_cast<size_t>(size), 0.0);
+    for (const Sample& sample : state.samples) AddToNll(state, sample, 1.0);
+    return;
+  }
+  std::vector<double> moved(static_cast<size_t>(size), 0.0);
+  for (ptrdiff_t k = std::max<ptrdiff_t>(0, -shift); k < std::min(size, size - shift); ++k) {
+    moved[static_cast<size_t>(k)] = state.nll[static_cast<size_t>(k + shift)];
+  }
+  state.nll = std::move(moved);
+  state.nll_low_m += static_cast<double>(shift) * kNllStepM;
+  const size_t first = shift > 0 ? static_cast<size_t>(size - shift) : 0;
+  const size_t last = shift > 0 ? static_cast<size_t>(size) : static_cast<size_t>(-shift);
+  for (const Sample& sample : state.samples) AddToNll(state, sample, 1.0, first, last);
 }
 
 void SelfCalibrator::Refit(KeyState& state) {
@@ -242,7 +262,7 @@ void SelfCalibrator::Refit(KeyState& state) {
   const bool covered =
       !state.nll.empty() && current - reach >= state.nll_low_m &&
       current + reach <= state.nll_low_m + static_cast<double>(state.nll.size() - 1) * kNllStepM;
-  if (!covered) RebuildNll(state, current);
+  if (!covered) RecentreNll(state, current);
   const auto first =
       static_cast<size_t>(std::ceil((current - reach - state.nll_low_m) / kNllStepM));
   const auto last =
@@ -288,7 +308,8 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       distance_m = (ap_positions_m_[range.ap_index] - device).norm();
     }
     if (state.learned.source == OffsetSource::kPrior && range.key.mode == RangingMode::kOneSided) {
-      state.samples.push_back({range.ap_index, range.measured_m, distance_m});
+      state.samples.push_back(
+          {range.measured_m, static_cast<float>(distance_m), static_cast<int32_t>(range.ap_index)});
       if (state.samples.size() >= options_.init_samples) Initialise(state);
       // Waiting for fixes: keep the freshest collection, half of it with distances at most.
       while (state.samples.size() > options_.floor_init_patience * options_.init_samples) {
@@ -297,7 +318,8 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       continue;
     }
     if (!confident) continue;
-    const Sample sample{range.ap_index, range.measured_m, distance_m};
+    const Sample sample{range.measured_m, static_cast<float>(distance_m),
+                        static_cast<int32_t>(range.ap_index)};
     state.samples.push_back(sample);
     AddToNll(state, sample, 1.0);
     while (state.samples.size() > options_.window) {

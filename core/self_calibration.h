@@ -28,6 +28,7 @@
 #define RTTLOC_CORE_SELF_CALIBRATION_H_
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <deque>
 #include <map>
 #include <optional>
@@ -55,7 +56,11 @@ struct SelfCalibrationOptions {
   double max_fix_accuracy_m = 5.0;  // learn only from fixes at least this confident
   double max_fix_age_s = 1.0;
   size_t refit_every = 20;  // new samples between refits
-  size_t window = 3000;     // samples kept per key
+  // Samples kept per key. The error of a fix-based sample depends on where the device is, so a
+  // window that covers more of the walk averages more of it out: 3000 samples (two and a half
+  // minutes of the busiest key) left the main vendor's offsets up to 2.1 m from the fit against the
+  // truth of the same 20-minute walk, 30000 within 0.4 m (docs/models.md section 7).
+  size_t window = 30000;
   double max_step_m = 5.0;  // largest change of an offset per refit
   // How uncertain a learned offset is taken to be (its ranges' likelihoods are widened by it):
   // after an initialisation without positions, with positions, and at least ever.
@@ -122,9 +127,9 @@ class SelfCalibrator {
 
  private:
   struct Sample {
-    int ap_index;
     double measured_m;
-    double distance_m;  // from the prior fix; negative while initialising (unknown)
+    float distance_m;  // from the prior fix; negative while initialising (unknown)
+    int32_t ap_index;
   };
   struct KeyState {
     LearnedOffset learned;
@@ -144,8 +149,14 @@ class SelfCalibrator {
   double Prior(const OffsetKey& key) const;
   void Initialise(KeyState& state);
   void Refit(KeyState& state);
-  void AddToNll(KeyState& state, const Sample& sample, double sign) const;
-  void RebuildNll(KeyState& state, double centre_m) const;
+  // Adds `sign` times the sample's negative log-likelihood to table entries [first, last).
+  void AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
+                size_t last) const;
+  void AddToNll(KeyState& state, const Sample& sample, double sign) const {
+    AddToNll(state, sample, sign, 0, state.nll.size());
+  }
+  // Centres the table on `centre_m`, keeping the entries it already has.
+  void RecentreNll(KeyState& state, double centre_m) const;
   double RefitReachM() const;
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);

@@ -135,7 +135,7 @@ TEST_F(SelfCalibrationTest, LearningWithGoodFixesConvergesInBoundedSteps) {
 }
 
 // A refit reads the window's likelihood from a table kept up to date sample by sample: after the
-// window has slid on many times, and the offset has moved far enough for the table to be rebuilt,
+// window has slid on many times, and the offset has moved far enough for the table to move with it,
 // the offset is still the maximum-likelihood one of the window's samples, found by brute force.
 TEST_F(SelfCalibrationTest, TheRefitIsTheWindowsMaximumLikelihoodOffset) {
   SelfCalibrationOptions options;
