@@ -39,6 +39,7 @@ class ReplaySession {
   std::vector<double> Errors() const;  // of the fixes that have truth
   const std::vector<Error>& radio_errors() const { return radio_errors_; }
   const Pipeline& pipeline() const { return *pipeline_; }
+  Pipeline& pipeline() { return *pipeline_; }  // to restore offsets before running, say
   double now_s() const { return now_s_; }
 
  private:

@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "core/evaluation.h"
+#include "core/file_io.h"
+#include "core/offset_state.h"
 #include "core/replay.h"
 #include "core/replay_session.h"
 #include "core/site.h"
@@ -25,6 +27,8 @@ struct EvaluateArgs {
   std::string rssi;  // empty: the configuration's
   bool json = false;
   std::string trace;
+  std::string state;       // rttlocd's offsets state file to start every replay from
+  std::string save_state;  // where to write the offsets learned by the last replay
 };
 
 double SteadyMs() {
@@ -64,6 +68,25 @@ int Run(const EvaluateArgs& args) {
     std::fprintf(stderr, "rttloc evaluate: %s\n", site.error().ToString().c_str());
     return 1;
   }
+  std::vector<core::LearnedOffset> restored;
+  if (!args.state.empty()) {
+    auto text = core::ReadFileText(args.state);
+    if (!text) {
+      std::fprintf(stderr, "rttloc evaluate: %s\n", text.error().ToString().c_str());
+      return 1;
+    }
+    auto state = core::ParseOffsetState(*text, args.state);
+    if (!state) {
+      std::fprintf(stderr, "rttloc evaluate: %s\n", state.error().ToString().c_str());
+      return 1;
+    }
+    if (state->site_name != site->name) {
+      std::fprintf(stderr, "rttloc evaluate: %s: its offsets are for site \"%s\", not \"%s\"\n",
+                   args.state.c_str(), state->site_name.c_str(), site->name.c_str());
+      return 1;
+    }
+    restored = std::move(state->offsets);
+  }
   std::ofstream trace;
   if (!args.trace.empty()) {
     trace.open(args.trace);
@@ -80,6 +103,7 @@ int Run(const EvaluateArgs& args) {
     return whole == 0 ? nlohmann::json(nullptr) : nlohmann::json(double(part) / double(whole));
   };
   nlohmann::json offsets = nlohmann::json::array();  // in use at the end of the last replay
+  std::vector<core::LearnedOffset> last_offsets;
   nlohmann::json per_replay = nlohmann::json::array();
   if (!args.json) {
     std::printf("%-28s %7s %8s %8s %8s %8s %8s %9s %9s\n", "replay", "fixes", "median", "p90",
@@ -102,6 +126,7 @@ int Run(const EvaluateArgs& args) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", session.error().ToString().c_str());
       return 1;
     }
+    (*session)->pipeline().RestoreOffsets(restored);
     (*session)->RunToEnd();
     for (const core::Error& error : (*session)->radio_errors()) {
       std::fprintf(stderr, "rttloc evaluate: %s: %s\n", path.c_str(), error.ToString().c_str());
@@ -124,7 +149,8 @@ int Run(const EvaluateArgs& args) {
     within_accuracy += replay_within;
     item["within_accuracy"] = fraction(replay_within, replay_scored);
     offsets = nlohmann::json::array();
-    for (const core::LearnedOffset& offset : (*session)->pipeline().Offsets()) {
+    last_offsets = (*session)->pipeline().Offsets();
+    for (const core::LearnedOffset& offset : last_offsets) {
       offsets.push_back({{"oui", offset.key.oui.ToString()},
                          {"band", std::string(core::SubBandName(offset.key.band))},
                          {"mode", std::string(core::RangingModeName(offset.key.mode))},
@@ -167,6 +193,14 @@ int Run(const EvaluateArgs& args) {
       }
     }
   }
+  if (!args.save_state.empty()) {
+    const core::OffsetState state{site->name, 0, core::PersistableOffsets(last_offsets)};
+    if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(state));
+        !written) {
+      std::fprintf(stderr, "rttloc evaluate: %s\n", written.error().ToString().c_str());
+      return 1;
+    }
+  }
   const core::ErrorStats total = core::ComputeErrorStats(all_errors);
   const core::LatencyStats total_updates = core::ComputeLatencyStats(all_updates);
   if (args.json) {
@@ -206,6 +240,11 @@ void RegisterEvaluate(CLI::App& app) {
       ->check(CLI::IsMember({"off", "unanswered", "all"}));
   command->add_flag("--json", args->json, "print one JSON object instead of a table");
   command->add_option("--trace", args->trace, "write every fix as a JSON line to this file");
+  command->add_option("--state", args->state,
+                      "start every replay from the offsets in this rttlocd state file, as "
+                      "rttlocd does after a restart");
+  command->add_option("--save-state", args->save_state,
+                      "write the offsets learned by the last replay as an rttlocd state file");
   command->callback([args]() { CommandStatus() = Run(*args); });
 }
 

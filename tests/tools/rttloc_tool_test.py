@@ -93,6 +93,32 @@ with tempfile.TemporaryDirectory() as work:
     expect_error(["calibrate", "--iterations", "2", "--replay", replay], ["--iterations", "--self"],
                  "calibrate --iterations without --self is refused")
 
+    blind_site = os.path.join(blind, "boxstore.site.json")
+    blind_replay = os.path.join(blind, "boxstore-1.replay.jsonl")
+    state = os.path.join(work, "offsets.json")
+    first = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay, "--json",
+                           "--save-state", state).stdout)
+    saved = json.load(open(state))
+    learned_keys = {(o["oui"], o["band"], o["mode"]) for o in first["offsets"]
+                    if o["source"] in ("initialised", "learned")}
+    check(saved["format"] == "rttloc-offsets" and saved["site"] == json.load(open(blind_site))["name"]
+          and {(o["oui"], o["band"], o["mode"]) for o in saved["offsets"]} == learned_keys
+          and len(learned_keys) >= 3,
+          f"evaluate --save-state writes the {len(learned_keys)} offsets it learned as a state file")
+    again = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay, "--json",
+                           "--state", state).stdout)
+    check(again["fixes"] > first["fixes"],
+          f"evaluate --state starts from the saved offsets: fixes at once ({again['fixes']} "
+          f"against {first['fixes']})")
+    elsewhere = os.path.join(work, "elsewhere.json")
+    json.dump(dict(saved, site="Elsewhere"), open(elsewhere, "w"))
+    expect_error(["evaluate", "--site", blind_site, "--replay", blind_replay, "--state", elsewhere],
+                 ["elsewhere.json", "Elsewhere"], "evaluate --state refuses another site's state")
+    torn = os.path.join(work, "torn.json")
+    open(torn, "w").write(open(state).read()[:40])
+    expect_error(["evaluate", "--site", blind_site, "--replay", blind_replay, "--state", torn],
+                 ["torn.json"], "evaluate --state names a torn state file")
+
     survey = os.path.join(work, "survey")
     run("simulate", "--scenario", "boxstore", "--out", survey, "--walks", "0", "--survey", "5",
         "--dwell", "2", "--ap-to-ap")
