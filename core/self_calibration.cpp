@@ -279,6 +279,16 @@ void SelfCalibrator::Refit(KeyState& state) {
     const double curvature = left - 2.0 * middle + right;
     if (curvature > 0.0) best += 0.5 * kNllStepM * (left - right) / curvature;
   }
+  // The samples behind a restored offset would still be in a window that never stopped until
+  // new ones push them out; each sample's log-likelihood being about as curved, their maximum
+  // and the window's combine as a weighted mean.
+  const size_t fresh = state.samples.size();
+  const auto restored = static_cast<double>(
+      std::min(state.restored_samples, options_.window - std::min(options_.window, fresh)));
+  if (restored > 0.0) {
+    best = (restored * state.restored_offset_m + static_cast<double>(fresh) * best) /
+           (restored + static_cast<double>(fresh));
+  }
   const double step = std::clamp(best - current, -options_.max_step_m, options_.max_step_m);
   state.learned.offset_m = current + step;
   // Steps shrink as the offset settles: so does the doubt about it.
@@ -345,6 +355,8 @@ void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
     state.learned = offset;
     state.learned.source = OffsetSource::kRestored;
     state.usable = true;
+    state.restored_offset_m = offset.offset_m;
+    state.restored_samples = std::min(offset.n, options_.window);
     state.samples.clear();
     state.nll.clear();
     state.since_refit = 0;

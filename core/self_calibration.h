@@ -121,8 +121,10 @@ class SelfCalibrator {
 
   // Every key seen or given, in key order.
   std::vector<LearnedOffset> Offsets() const;
-  // Takes offsets persisted by an earlier run: they are used at once and keep learning. Keys the
-  // site fixes are ignored.
+  // Takes offsets persisted by an earlier run: they are used at once and keep learning. A restored
+  // offset stands in for the samples it was learned from (`n`, at most a window) for as long as
+  // the window would still hold them, so that a restart changes what is learned no more than a
+  // run that never stopped. Keys the site fixes are ignored.
   void Restore(const std::vector<LearnedOffset>& offsets);
 
  private:
@@ -141,6 +143,9 @@ class SelfCalibrator {
     // refit over the whole window took 37 ms). Empty until the first refit builds it.
     std::vector<double> nll;
     double nll_low_m = 0.0;
+    // A restored offset and how many samples it stands for (0: none restored).
+    double restored_offset_m = 0.0;
+    size_t restored_samples = 0;
   };
   // The prior of a key never seen: usable at once for two-sided keys.
   LearnedOffset PriorOffset(const OffsetKey& key) const;

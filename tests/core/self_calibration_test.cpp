@@ -120,7 +120,8 @@ TEST_F(SelfCalibrationTest, AnInitialisationFromFixesIgnoresWildRanges) {
 TEST_F(SelfCalibrationTest, LearningWithGoodFixesConvergesInBoundedSteps) {
   SelfCalibrationOptions options;
   SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
-  calibrator.Restore({{kMain, 2630.0, 100, OffsetSource::kLearned, false, 5.0}});  // 18 m off
+  // 18 m off, with no samples behind it (a restored offset's samples count, see below).
+  calibrator.Restore({{kMain, 2630.0, 0, OffsetSource::kLearned, false, 5.0}});
   double previous = 2630.0;
   for (int round = 0; round < 40; ++round) {
     Feed(calibrator, 3, 2612.0, /*fixes=*/true, 0.0, 3 * round);
@@ -131,7 +132,35 @@ TEST_F(SelfCalibrationTest, LearningWithGoodFixesConvergesInBoundedSteps) {
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
   EXPECT_LT(calibrator.Offset(kMain)->sd_m, 3.0);  // the doubt shrank with the steps
   EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);
-  EXPECT_GE(calibrator.Offsets()[0].n, 100u + 900u);
+  EXPECT_GE(calibrator.Offsets()[0].n, 900u);
+}
+
+// After a restart the offset learned before counts as the samples it was learned from: new
+// samples as many as those land it halfway, as they would in a run that never stopped. A restored
+// offset with nothing behind it gives way to them.
+TEST_F(SelfCalibrationTest, ARestoredOffsetWeighsAsTheSamplesBehindIt) {
+  SelfCalibrator weighty(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  weighty.Restore({{kMain, 2616.0, 1000, OffsetSource::kLearned, false, 0.5}});
+  Feed(weighty, 125, 2612.0, /*fixes=*/true);  // 1000 samples
+  EXPECT_NEAR(weighty.Offset(kMain)->offset_m, 2614.0, 0.5);
+
+  SelfCalibrator bare(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  bare.Restore({{kMain, 2616.0, 0, OffsetSource::kLearned, false, 0.5}});
+  Feed(bare, 125, 2612.0, /*fixes=*/true);
+  EXPECT_NEAR(bare.Offset(kMain)->offset_m, 2612.0, 0.5);
+}
+
+// The samples behind a restored offset stand in only for what the window would still hold: once
+// it is full of new ones, the restored offset is forgotten.
+TEST_F(SelfCalibrationTest, ARestoredOffsetIsForgottenOnceTheWindowIsFull) {
+  SelfCalibrationOptions options;
+  options.window = 400;
+  SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2616.0, 5000, OffsetSource::kLearned, false, 0.5}});
+  Feed(calibrator, 25, 2612.0, /*fixes=*/true);  // 200 samples: half the window is new
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2614.0, 0.6);
+  Feed(calibrator, 75, 2612.0, /*fixes=*/true, 0.0, 25);
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 0.5);
 }
 
 // A refit reads the window's likelihood from a table kept up to date sample by sample: after the
