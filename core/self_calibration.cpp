@@ -233,11 +233,9 @@ void SelfCalibrator::RecentreNll(KeyState& state, double centre_m) const {
   const auto size = static_cast<ptrdiff_t>(std::lround(2.0 * half_m / kNllStepM)) + 1;
   // The new table stays on the old one's lattice, so the entries both cover are kept and only
   // the new ones are summed over the window: a move costs the window times the entries it adds.
-  ptrdiff_t shift = size;
-  if (!state.nll.empty()) {
-    shift = std::lround((centre_m - half_m - state.nll_low_m) / kNllStepM);
-  }
-  if (state.nll.empty() || std::abs(shift) >= size) {
+  const ptrdiff_t shift =
+      state.nll.empty() ? size : std::lround((centre_m - half_m - state.nll_low_m) / kNllStepM);
+  if (std::abs(shift) >= size) {
     state.nll_low_m = centre_m - half_m;
     state.nll.assign(static_cast<size_t>(size), 0.0);
     for (const Sample& sample : state.samples) AddToNll(state, sample, 1.0);
@@ -356,7 +354,7 @@ void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
     state.learned.source = OffsetSource::kRestored;
     state.usable = true;
     state.restored_offset_m = offset.offset_m;
-    state.restored_samples = std::min(offset.n, options_.window);
+    state.restored_samples = offset.n;
     state.samples.clear();
     state.nll.clear();
     state.since_refit = 0;
