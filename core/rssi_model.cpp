@@ -41,13 +41,25 @@ double RssiMeanDbm(double p0_dbm, double exponent, double distance_m) {
   return p0_dbm - 10.0 * exponent * std::log10(std::max(distance_m, 1.0));
 }
 
+namespace {
+
+double GaussianWithFloor(const RssiModelParams& params, double residual_db, double sd_db) {
+  const double z = residual_db / sd_db;
+  const double gaussian = std::exp(-0.5 * z * z) / (sd_db * std::sqrt(2.0 * std::numbers::pi));
+  return (1.0 - params.outlier_weight) * gaussian + params.outlier_weight / params.outlier_span_db;
+}
+
+}  // namespace
+
 double RssiModel::Density(double level_dbm, double distance_m, double p0_dbm,
                           double p0_sd_db) const {
   const double sd = std::sqrt(params_.shadow_sd_db * params_.shadow_sd_db + p0_sd_db * p0_sd_db);
-  const double z = (level_dbm - RssiMeanDbm(p0_dbm, params_.exponent, distance_m)) / sd;
-  const double gaussian = std::exp(-0.5 * z * z) / (sd * std::sqrt(2.0 * std::numbers::pi));
-  return (1.0 - params_.outlier_weight) * gaussian +
-         params_.outlier_weight / params_.outlier_span_db;
+  return GaussianWithFloor(params_, level_dbm - RssiMeanDbm(p0_dbm, params_.exponent, distance_m),
+                           sd);
+}
+
+double RssiModel::DensityAroundMean(double level_dbm, double mean_dbm) const {
+  return GaussianWithFloor(params_, level_dbm - mean_dbm, params_.shadow_sd_db);
 }
 
 void RssiModel::Tabulate(double level_dbm, double p0_dbm, double p0_sd_db, double step_m,

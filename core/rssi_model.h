@@ -48,6 +48,8 @@ class RssiModel {
   explicit RssiModel(const RssiModelParams& params) : params_(params) {}
   // p(L | d) in 1/dB, outlier floor included; `p0_sd_db` widens the Gaussian part.
   double Density(double level_dbm, double distance_m, double p0_dbm, double p0_sd_db = 0.0) const;
+  // The same given the mean level mu(d) instead of the distance (p0_sd_db = 0).
+  double DensityAroundMean(double level_dbm, double mean_dbm) const;
   // The likelihood of `level_dbm` tabulated at distances k * step_m (out.size() of them).
   void Tabulate(double level_dbm, double p0_dbm, double p0_sd_db, double step_m,
                 std::span<float> out) const;

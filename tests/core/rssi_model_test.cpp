@@ -30,6 +30,9 @@ TEST(RssiModelTest, DensityIsTheLogDistanceGaussianWithItsFloor) {
       // A P0 uncertain by 4 dB widens the Gaussian to sqrt(6^2 + 4^2) dB.
       EXPECT_NEAR(model.Density(level, d, -35.0, 4.0),
                   ClosedForm(level, d, -35.0, 2.7, std::sqrt(52.0), 0.04, 90.0), 1e-12);
+      // Given the mean level instead of the distance, the same density.
+      EXPECT_NEAR(model.DensityAroundMean(level, RssiMeanDbm(-35.0, 2.7, d)),
+                  ClosedForm(level, d, -35.0, 2.7, 6.0, 0.04, 90.0), 1e-12);
     }
   }
   // The mean is at P0 - 10 n log10(d); below 1 m the level is that of 1 m.
