@@ -85,30 +85,48 @@ void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
         },
         kP0SearchLowDbm, kP0SearchHighDbm, 0.5);
   } else {
-    std::vector<const std::vector<double>*> weights;
-    for (const Sample& sample : band.samples) weights.push_back(&DistanceWeights(sample.ap_index));
+    // Per AP heard: its free floor's distance bins as path losses 10 n log10 d (mu(d) = P0 minus
+    // that), with their weights, so the scan below computes no logarithm per bin and P0.
+    struct ApFloor {
+      std::vector<double> loss_db, weight;
+    };
+    std::map<int, size_t> floor_of_ap;
+    std::vector<ApFloor> floors;
+    std::vector<size_t> floor_of_sample;
+    for (const Sample& sample : band.samples) {
+      auto [it, inserted] = floor_of_ap.try_emplace(sample.ap_index, floors.size());
+      if (inserted) {
+        ApFloor& floor = floors.emplace_back();
+        const std::vector<double>& ws = DistanceWeights(sample.ap_index);
+        for (size_t b = 0; b < ws.size(); ++b) {
+          if (ws[b] <= 0.0) continue;
+          floor.loss_db.push_back(
+              -RssiMeanDbm(0.0, exponent, (static_cast<double>(b) + 0.5) * kDistanceBinM));
+          floor.weight.push_back(ws[b]);
+        }
+      }
+      floor_of_sample.push_back(it->second);
+    }
+    std::vector<double> heard(floors.size());  // per AP: P(level >= weakest)
     p0 = MinimizeScan(
         [&](double p) {
+          for (size_t a = 0; a < floors.size(); ++a) {
+            heard[a] = 0.0;
+            for (size_t b = 0; b < floors[a].weight.size(); ++b) {
+              heard[a] += floors[a].weight[b] *
+                          ((1.0 - w) * Above(weakest_dbm, p - floors[a].loss_db[b], sd) + w);
+            }
+          }
           double total = 0.0;
-          std::map<const std::vector<double>*, double> heard;  // per AP: P(level >= weakest)
           for (size_t i = 0; i < band.samples.size(); ++i) {
-            const std::vector<double>& ws = *weights[i];
+            const ApFloor& floor = floors[floor_of_sample[i]];
             double density = 0.0;
-            for (size_t b = 0; b < ws.size(); ++b) {
-              if (ws[b] > 0.0) {
-                density += ws[b] * model.Density(band.samples[i].level_dbm,
-                                                 (static_cast<double>(b) + 0.5) * kDistanceBinM, p);
-              }
+            for (size_t b = 0; b < floor.weight.size(); ++b) {
+              density += floor.weight[b] *
+                         model.DensityAroundMean(band.samples[i].level_dbm, p - floor.loss_db[b]);
             }
-            auto [it, inserted] = heard.try_emplace(&ws, 0.0);
-            if (inserted) {
-              for (size_t b = 0; b < ws.size(); ++b) {
-                const double mu =
-                    RssiMeanDbm(p, exponent, (static_cast<double>(b) + 0.5) * kDistanceBinM);
-                it->second += ws[b] * ((1.0 - w) * Above(weakest_dbm, mu, sd) + w);
-              }
-            }
-            total -= std::log(std::max(density, 1e-300)) - std::log(std::max(it->second, 1e-300));
+            total -= std::log(std::max(density, 1e-300)) -
+                     std::log(std::max(heard[floor_of_sample[i]], 1e-300));
           }
           return total;
         },

@@ -143,6 +143,58 @@ TEST_F(RssiCalibrationTest, WithoutFixesTheFloorMixtureFindsTheBandsLevel) {
   EXPECT_DOUBLE_EQ(calibrator.P0(5, BandFamily::k5g)->p0_dbm, before);
 }
 
+// Without fixes the band's P0 maximises the levels' likelihood with the device anywhere on the
+// free floor, each level conditioned on being heard at all (at least the weakest level): the
+// calibrator's P0 is that maximum, found here by brute force from the same 100 levels.
+TEST_F(RssiCalibrationTest, TheFloorMixtureP0IsTheMaximumOfItsLikelihood) {
+  const RssiCalibrationOptions options;
+  RssiCalibrator calibrator(site_, map_, model_, options);
+  Rng rng(5);
+  std::vector<RssiLevel> fed;
+  for (double t = 0.0; !calibrator.P0(0, BandFamily::k5g); t += 3.0) {
+    const std::vector<RssiLevel> scan = Scan(RandomPoint(rng), rng);
+    calibrator.Observe(t, scan, std::nullopt);
+    fed.insert(fed.end(), scan.begin(), scan.end());
+  }
+  fed.resize(options.init_samples);  // the rest of the last scan came after the fit
+  double weakest = 0.0;
+  for (const RssiLevel& level : fed) weakest = std::min(weakest, level.level_dbm);
+  std::vector<std::vector<double>> weights;
+  for (int ap = 0; ap < static_cast<int>(site_.aps.size()); ++ap) {
+    weights.push_back(FreeCellDistanceHistogram(map_, ApPosition(ap), 1.0));
+    double total = 0.0;
+    for (double w : weights.back()) total += w;
+    for (double& w : weights.back()) w /= total;
+  }
+  const RssiModelParams& params = model_.params();
+  auto nll = [&](double p0) {
+    double total = 0.0;
+    for (const RssiLevel& level : fed) {
+      double density = 0.0, heard = 0.0;
+      const std::vector<double>& ws = weights[level.ap_index];
+      for (size_t b = 0; b < ws.size(); ++b) {
+        const double d = static_cast<double>(b) + 0.5;
+        density += ws[b] * model_.Density(level.level_dbm, d, p0);
+        const double mean = RssiMeanDbm(p0, params.exponent, d);
+        heard += ws[b] * ((1.0 - params.outlier_weight) * 0.5 *
+                              std::erfc((weakest - mean) / (params.shadow_sd_db * std::sqrt(2.0))) +
+                          params.outlier_weight);
+      }
+      total -= std::log(density) - std::log(heard);
+    }
+    return total;
+  };
+  double best = -90.0, best_nll = nll(best);
+  for (double p0 = -90.0; p0 <= 10.0; p0 += 0.1) {
+    if (const double value = nll(p0); value < best_nll) best = p0, best_nll = value;
+  }
+  const double coarse = best;
+  for (double p0 = coarse - 0.1; p0 <= coarse + 0.1; p0 += 0.002) {
+    if (const double value = nll(p0); value < best_nll) best = p0, best_nll = value;
+  }
+  EXPECT_NEAR(calibrator.P0(0, BandFamily::k5g)->p0_dbm, best, 0.01);
+}
+
 TEST_F(RssiCalibrationTest, WrongFixesMoveAnApsP0OnlyAsFarAsItsBound) {
   RssiCalibrationOptions options;
   RssiCalibrator calibrator(site_, map_, model_, options);
