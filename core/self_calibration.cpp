@@ -21,7 +21,7 @@ constexpr double kTwoSidedSearchLowM = -10.0, kTwoSidedSearchHighM = 10.0;
 constexpr double kFixInitWindowM = 150.0;
 
 // The refit's likelihood table: its step, and how far it reaches beyond a refit's search so the
-// offset can move a while before the table is rebuilt around it.
+// offset can move a while before the table has to move with it.
 constexpr double kNllStepM = 0.25;
 constexpr double kNllMarginM = 5.0;
 
