@@ -3,6 +3,8 @@
 #include <charconv>
 #include <cmath>
 
+#include "core/file_io.h"
+
 namespace rttloc::core {
 namespace {
 
@@ -22,7 +24,8 @@ Error CsvError(const std::string& source, size_t line, size_t column, const std:
 
 }  // namespace
 
-Result<CsvTable> ParseCsv(std::string_view text, const std::string& source) {
+Result<CsvTable> ParseCsv(std::string_view text, const std::string& source,
+                          CsvShortRows short_rows) {
   if (text.substr(0, kUtf8Bom.size()) == kUtf8Bom) text.remove_prefix(kUtf8Bom.size());
   std::vector<CsvRow> records;
   CsvRow record;
@@ -125,6 +128,9 @@ Result<CsvTable> ParseCsv(std::string_view text, const std::string& source) {
   for (const std::string& name : records.front().fields) table.header.emplace_back(Trim(name));
   for (size_t i = 1; i < records.size(); ++i) {
     CsvRow& row = records[i];
+    if (short_rows == CsvShortRows::kPadWithEmpty && row.fields.size() < table.header.size()) {
+      row.fields.resize(table.header.size());
+    }
     if (row.fields.size() != table.header.size()) {
       return MakeError(ErrorCode::kParse, source + ":" + std::to_string(row.line) + ": " +
                                               std::to_string(row.fields.size()) + " fields, want " +
@@ -148,6 +154,32 @@ std::optional<double> ParseCsvNumber(std::string_view field) {
   auto [ptr, ec] = std::from_chars(text.data(), end, value, std::chars_format::general);
   if (ec != std::errc() || ptr != end || !std::isfinite(value)) return std::nullopt;
   return value;
+}
+
+Result<CsvTable> ReadCsvFile(const std::filesystem::path& path, CsvShortRows short_rows) {
+  RTTLOC_ASSIGN_OR_RETURN(std::string text, ReadFileText(path));
+  return ParseCsv(text, path.string(), short_rows);
+}
+
+Error CsvLineError(const std::filesystem::path& file, size_t line, const std::string& what) {
+  return MakeError(ErrorCode::kParse, file.string() + ":" + std::to_string(line) + ": " + what);
+}
+
+Error CsvFieldError(const std::filesystem::path& file, size_t line,
+                    const std::vector<std::string>& header, size_t column,
+                    const std::string& what) {
+  return CsvLineError(
+      file, line, "column " + std::to_string(column + 1) + " ('" + header[column] + "'): " + what);
+}
+
+Result<double> CsvNumberField(const std::filesystem::path& file, const CsvTable& table,
+                              const CsvRow& row, size_t column) {
+  const std::optional<double> value = ParseCsvNumber(row.fields[column]);
+  if (!value) {
+    return CsvFieldError(file, row.line, table.header, column,
+                         "'" + row.fields[column] + "' is not a number");
+  }
+  return *value;
 }
 
 }  // namespace rttloc::core

@@ -125,31 +125,6 @@ std::string FileSafe(std::string_view name) {
   return out;
 }
 
-Error LineError(const fs::path& file, size_t line, const std::string& what) {
-  return MakeError(ErrorCode::kParse, file.string() + ":" + std::to_string(line) + ": " + what);
-}
-
-Error FieldError(const fs::path& file, size_t line, const std::vector<std::string>& header,
-                 size_t column, const std::string& what) {
-  return LineError(file, line,
-                   "column " + std::to_string(column + 1) + " ('" + header[column] + "'): " + what);
-}
-
-Result<double> NumberField(const fs::path& file, const CsvTable& table, const CsvRow& row,
-                           size_t column) {
-  const std::optional<double> value = ParseCsvNumber(row.fields[column]);
-  if (!value) {
-    return FieldError(file, row.line, table.header, column,
-                      "'" + row.fields[column] + "' is not a number");
-  }
-  return *value;
-}
-
-Result<CsvTable> ReadCsv(const fs::path& path) {
-  RTTLOC_ASSIGN_OR_RETURN(std::string text, ReadFileText(path));
-  return ParseCsv(text, path.string());
-}
-
 // The AP table: AP_idx_<venue>.csv, else the one AP_idx*.csv in the venue folder.
 Result<fs::path> FindApTable(const fs::path& venue_dir, const std::string& venue) {
   std::vector<fs::path> candidates;
@@ -180,7 +155,7 @@ Result<fs::path> FindApTable(const fs::path& venue_dir, const std::string& venue
 }
 
 Result<ApTable> ParseApTable(const fs::path& path) {
-  RTTLOC_ASSIGN_OR_RETURN(CsvTable csv, ReadCsv(path));
+  RTTLOC_ASSIGN_OR_RETURN(CsvTable csv, ReadCsvFile(path));
   std::optional<size_t> x_column, y_column, id_column;
   for (size_t c = 0; c < csv.header.size(); ++c) {
     const std::string name = Lower(csv.header[c]);
@@ -193,7 +168,7 @@ Result<ApTable> ParseApTable(const fs::path& path) {
     }
   }
   if (!x_column || !y_column || !id_column) {
-    return LineError(path, 1, "want an AP name column and columns named 'x' and 'y'");
+    return CsvLineError(path, 1, "want an AP name column and columns named 'x' and 'y'");
   }
   ApTable table;
   table.path = path;
@@ -204,14 +179,14 @@ Result<ApTable> ParseApTable(const fs::path& path) {
     ApRow ap;
     ap.index = name && name->rest.empty() ? SmallIndex(name->digits) : -1;
     if (ap.index < 0 || ap.index > 255) {
-      return FieldError(path, row.line, csv.header, *id_column,
-                        "'" + id + "' is not an AP name (want AP<k>, k = 0..255)");
+      return CsvFieldError(path, row.line, csv.header, *id_column,
+                           "'" + id + "' is not an AP name (want AP<k>, k = 0..255)");
     }
-    RTTLOC_ASSIGN_OR_RETURN(ap.xy.x(), NumberField(path, csv, row, *x_column));
-    RTTLOC_ASSIGN_OR_RETURN(ap.xy.y(), NumberField(path, csv, row, *y_column));
+    RTTLOC_ASSIGN_OR_RETURN(ap.xy.x(), CsvNumberField(path, csv, row, *x_column));
+    RTTLOC_ASSIGN_OR_RETURN(ap.xy.y(), CsvNumberField(path, csv, row, *y_column));
     auto [it, inserted] = first_line.emplace(ap.index, row.line);
     if (!inserted) {
-      return FieldError(
+      return CsvFieldError(
           path, row.line, csv.header, *id_column,
           ApId(ap.index) + " appears twice (first at line " + std::to_string(it->second) + ")");
     }
@@ -238,7 +213,7 @@ Result<WalkColumns> FindWalkColumns(const fs::path& file, const CsvTable& csv,
   std::map<int, std::array<std::optional<size_t>, kApFieldCount>> found;
   auto claim = [&](std::optional<size_t>& slot, size_t c) -> Result<void> {
     if (slot) {
-      return FieldError(
+      return CsvFieldError(
           file, 1, header, c,
           "duplicate of column " + std::to_string(*slot + 1) + " ('" + header[*slot] + "')");
     }
@@ -265,31 +240,31 @@ Result<WalkColumns> FindWalkColumns(const fs::path& file, const CsvTable& csv,
       const auto kind = static_cast<ApField>(field - std::begin(kApFieldNames));
       const int ap = SmallIndex(ap_column->digits);
       if (!ap_table.rows.contains(ap)) {
-        return FieldError(
+        return CsvFieldError(
             file, 1, header, c,
             "AP" + ap_column->digits + " is not in the AP table " + ap_table.path.string());
       }
       RTTLOC_RETURN_IF_ERROR(claim(found[ap][kind], c));
     }
   }
-  if (!time) return LineError(file, 1, "no time column (want 'M<n> Time Stamp (ms)')");
+  if (!time) return CsvLineError(file, 1, "no time column (want 'M<n> Time Stamp (ms)')");
   columns.time = *time;
   if (columns.truth_x.has_value() != columns.truth_y.has_value()) {
-    return LineError(file, 1,
-                     std::string("has 'M<n> Ground Truth_") + (columns.truth_x ? "x" : "y") +
-                         "' but no matching '_" + (columns.truth_x ? "y" : "x") + "' column");
+    return CsvLineError(file, 1,
+                        std::string("has 'M<n> Ground Truth_") + (columns.truth_x ? "x" : "y") +
+                            "' but no matching '_" + (columns.truth_x ? "y" : "x") + "' column");
   }
   if (!columns.truth && !columns.truth_x) {
-    return LineError(file, 1,
-                     "no ground-truth column (want 'M<n> Ground Truth' or 'M<n> Ground Truth_x' "
-                     "and 'M<n> Ground Truth_y')");
+    return CsvLineError(file, 1,
+                        "no ground-truth column (want 'M<n> Ground Truth' or 'M<n> Ground Truth_x' "
+                        "and 'M<n> Ground Truth_y')");
   }
   for (const auto& [ap, slots] : found) {
     std::array<size_t, kApFieldCount> fields{};
     for (int f = 0; f < kApFieldCount; ++f) {
       if (!slots[f]) {
-        return LineError(file, 1,
-                         ApId(ap) + " has no '" + ApId(ap) + " " + kApFieldNames[f] + "' column");
+        return CsvLineError(
+            file, 1, ApId(ap) + " has no '" + ApId(ap) + " " + kApFieldNames[f] + "' column");
       }
       fields[f] = *slots[f];
     }
@@ -315,7 +290,7 @@ std::optional<Eigen::Vector2d> ParsePoint(std::string_view text) {
 }
 
 Result<std::vector<Epoch>> ParseWalk(const fs::path& file, const ApTable& ap_table) {
-  RTTLOC_ASSIGN_OR_RETURN(CsvTable csv, ReadCsv(file));
+  RTTLOC_ASSIGN_OR_RETURN(CsvTable csv, ReadCsvFile(file));
   RTTLOC_ASSIGN_OR_RETURN(WalkColumns columns, FindWalkColumns(file, csv, ap_table));
   std::vector<Epoch> epochs;
   epochs.reserve(csv.rows.size());
@@ -323,39 +298,39 @@ Result<std::vector<Epoch>> ParseWalk(const fs::path& file, const ApTable& ap_tab
   size_t last_line = 0;
   for (const CsvRow& row : csv.rows) {
     Epoch epoch;
-    RTTLOC_ASSIGN_OR_RETURN(double t_ms, NumberField(file, csv, row, columns.time));
+    RTTLOC_ASSIGN_OR_RETURN(double t_ms, CsvNumberField(file, csv, row, columns.time));
     if (t_ms < last_t_ms) {
-      return FieldError(file, row.line, csv.header, columns.time,
-                        "time goes back (" + Num(t_ms) + " ms after " + Num(last_t_ms) +
-                            " ms at line " + std::to_string(last_line) +
-                            "); a walk file must be in time order");
+      return CsvFieldError(file, row.line, csv.header, columns.time,
+                           "time goes back (" + Num(t_ms) + " ms after " + Num(last_t_ms) +
+                               " ms at line " + std::to_string(last_line) +
+                               "); a walk file must be in time order");
     }
     last_t_ms = t_ms;
     last_line = row.line;
     epoch.t_s = t_ms / 1000.0;
     if (columns.truth_x) {
-      RTTLOC_ASSIGN_OR_RETURN(epoch.truth.x(), NumberField(file, csv, row, *columns.truth_x));
-      RTTLOC_ASSIGN_OR_RETURN(epoch.truth.y(), NumberField(file, csv, row, *columns.truth_y));
+      RTTLOC_ASSIGN_OR_RETURN(epoch.truth.x(), CsvNumberField(file, csv, row, *columns.truth_x));
+      RTTLOC_ASSIGN_OR_RETURN(epoch.truth.y(), CsvNumberField(file, csv, row, *columns.truth_y));
     } else {
       const std::optional<Eigen::Vector2d> point = ParsePoint(row.fields[*columns.truth]);
       if (!point) {
-        return FieldError(file, row.line, csv.header, *columns.truth,
-                          "'" + row.fields[*columns.truth] + "' is not an [x, y] point");
+        return CsvFieldError(file, row.line, csv.header, *columns.truth,
+                             "'" + row.fields[*columns.truth] + "' is not an [x, y] point");
       }
       epoch.truth = *point;
     }
     for (const auto& [ap, fields] : columns.aps) {
       std::array<double, kApFieldCount> values{};
       for (int f = 0; f < kApFieldCount; ++f) {
-        RTTLOC_ASSIGN_OR_RETURN(values[f], NumberField(file, csv, row, fields[f]));
+        RTTLOC_ASSIGN_OR_RETURN(values[f], CsvNumberField(file, csv, row, fields[f]));
       }
       if (std::all_of(values.begin(), values.end(), [](double v) { return v == 0.0; })) continue;
       if (std::fabs(values[kRttDistance]) > kMaxRangeM) {
-        return FieldError(file, row.line, csv.header, fields[kRttDistance], "implausible range");
+        return CsvFieldError(file, row.line, csv.header, fields[kRttDistance], "implausible range");
       }
       if (values[kRttStd] < 0.0) {
-        return FieldError(file, row.line, csv.header, fields[kRttStd],
-                          "a standard deviation must not be negative");
+        return CsvFieldError(file, row.line, csv.header, fields[kRttStd],
+                             "a standard deviation must not be negative");
       }
       epoch.samples.push_back(
           Sample{ap, values[kTrueDistance], values[kRttDistance], values[kRttStd], values[kRss]});

@@ -68,6 +68,16 @@ TEST(CsvTest, RejectsARowWithTheWrongNumberOfFieldsNamingItsLine) {
   EXPECT_EQ(table.error().message, "walk.csv:3: 2 fields, want 3 as in the header");
 }
 
+TEST(CsvTest, PadsShortRowsWithEmptyFieldsOnlyWhenAsked) {
+  auto table = ParseCsv("a,b,c\n1,2\n4,5,6\n", "04.csv", CsvShortRows::kPadWithEmpty);
+  ASSERT_TRUE(table) << table.error().ToString();
+  EXPECT_THAT(table->rows[0].fields, ElementsAre("1", "2", ""));
+  EXPECT_THAT(table->rows[1].fields, ElementsAre("4", "5", "6"));
+  auto longer = ParseCsv("a,b\n1,2,3\n", "04.csv", CsvShortRows::kPadWithEmpty);
+  ASSERT_FALSE(longer);
+  EXPECT_EQ(longer.error().message, "04.csv:2: 3 fields, want 2 as in the header");
+}
+
 TEST(CsvTest, RejectsAnUnterminatedQuoteNamingWhereItOpened) {
   auto table = ParseCsv("a,b\n1,2\n3,\"[1, 2]\n4,5\n", "walk.csv");
   ASSERT_FALSE(table);
