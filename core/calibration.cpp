@@ -183,21 +183,24 @@ int64_t ClusterOf(int group, size_t ap_index, const Eigen::Vector3d& device_m, i
 
 }  // namespace
 
+int KnownPointIndex::Of(const Eigen::Vector3d& position_m, int level) {
+  const auto cm = [](double v_m) { return std::lround(v_m * 100.0); };
+  const auto key =
+      std::make_tuple(cm(position_m.x()), cm(position_m.y()), cm(position_m.z()), level);
+  return points_.emplace(key, static_cast<int>(points_.size())).first->second;
+}
+
 std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const Replay& replay,
-                                                         double device_height_m, int group) {
+                                                         double device_height_m, int group,
+                                                         KnownPointIndex* points) {
+  KnownPointIndex own_points;
+  if (!points) points = &own_points;
   std::vector<CalibrationSample> samples;
   const TruthTrack truth(replay.truth);
   std::map<MacAddress, size_t> aps;  // to the index in site.aps
   for (size_t i = 0; i < site.aps.size(); ++i) {
     for (const MacAddress& bssid : site.aps[i].bssids) aps[bssid] = i;
   }
-  std::map<std::tuple<long, long, long, int>, int> points;  // truth positions to the cm
-  auto point_of = [&](const TruthEvent& at) {
-    const auto cm = [](double v_m) { return std::lround(v_m * 100.0); };
-    const auto key = std::make_tuple(cm(at.position.x()), cm(at.position.y()),
-                                     cm(at.has_z ? at.position.z() : device_height_m), at.level);
-    return points.emplace(key, static_cast<int>(points.size())).first->second;
-  };
   for (const RangeEvent& event : replay.ranges) {
     const std::optional<TruthEvent> where = truth.TruthAt(event.t_s);
     if (!where) continue;
@@ -216,7 +219,9 @@ std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const
                          result.dist_m,
                          (ap_m - device).norm(),
                          group,
-                         point_of(*where),
+                         points->Of({where->position.x(), where->position.y(),
+                                     where->has_z ? where->position.z() : device_height_m},
+                                    where->level),
                          ClusterOf(group, it->second, device, where->level)});
     }
   }

@@ -7,6 +7,8 @@
 #define RTTLOC_CORE_CALIBRATION_H_
 
 #include <cstdint>
+#include <map>
+#include <tuple>
 #include <vector>
 
 #include "core/observation_model.h"
@@ -29,11 +31,23 @@ struct CalibrationSample {
 
 inline constexpr double kClusterCellM = 10.0;
 
+// Numbers truth positions (to the centimetre, per level): one place is one known point, in every
+// replay that goes there.
+class KnownPointIndex {
+ public:
+  int Of(const Eigen::Vector3d& position_m, int level);
+
+ private:
+  std::map<std::tuple<long, long, long, int>, int> points_;
+};
+
 // One sample per successful result of `replay` at a time its truth lines cover; the device is at
 // the truth's height, or `device_height_m` above the floor where the truth gives none. Samples
-// taken at one truth position share a `point` number (the survey's known points).
+// taken at one truth position share a `point` number (the survey's known points), numbered by
+// `points` so that several replays can share the numbering (by a fresh index when null).
 std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const Replay& replay,
-                                                         double device_height_m, int group = 0);
+                                                         double device_height_m, int group = 0,
+                                                         KnownPointIndex* points = nullptr);
 
 struct OffsetFit {
   OffsetKey key;

@@ -142,6 +142,7 @@ int Run(const CalibrateArgs& args) {
   nlohmann::json out = nlohmann::json::object();
   for (int round = 0; round < args.iterations; ++round) {
     samples.clear();
+    core::KnownPointIndex points;  // one place is one point in every replay
     Config round_config = config;
     round_config.pipeline.two_sided = two_sided;
     for (size_t i = 0; i < replays.size(); ++i) {
@@ -154,8 +155,8 @@ int Run(const CalibrateArgs& args) {
         own_fixes = std::move(*own);
         with_truth = &own_fixes;
       }
-      auto more = core::CollectCalibrationSamples(sites[group], *with_truth,
-                                                  config.pipeline.grid.device_height_m, group);
+      auto more = core::CollectCalibrationSamples(
+          sites[group], *with_truth, config.pipeline.grid.device_height_m, group, &points);
       samples.insert(samples.end(), more.begin(), more.end());
     }
     if (samples.empty()) return Fail("no successful ranges at times with truth");

@@ -253,6 +253,28 @@ TEST(CalibrationTest, ClustersAreOneApNearOnePlace) {
   EXPECT_NE(CollectCalibrationSamples(site, replay, 1.2, 1)[0].cluster, samples[0].cluster);
 }
 
+TEST(CalibrationTest, OnePlaceIsOneKnownPointInEveryReplayThatGoesThere) {
+  Site site = testing::OpenSite(40, 20);
+  site.aps = {testing::MakeAp("a", 3, 4, 6.5, {"a0:b1:c2:00:00:01"})};
+  const RangeResult a = Success(site.aps[0].bssids[0], RangingMode::kTwoSided, 5.0);
+  Replay first, second;
+  first.truth = {{0.0, {1, 1, 1.2}, 0}, {1.0, {5, 1, 1.2}, 0}};
+  first.ranges = {{0.0, {a}}, {1.0, {a}}};
+  second.truth = {{0.0, {9, 1, 1.2}, 0}, {1.0, {1, 1, 1.2}, 0}};
+  second.ranges = {{0.0, {a}}, {1.0, {a}}};
+  // Alone, each replay numbers its own points from 0.
+  EXPECT_EQ(CollectCalibrationSamples(site, second, 1.2)[0].point, 0);
+  KnownPointIndex points;
+  const auto from_first = CollectCalibrationSamples(site, first, 1.2, 0, &points);
+  const auto from_second = CollectCalibrationSamples(site, second, 1.2, 0, &points);
+  ASSERT_EQ(from_first.size(), 2u);
+  ASSERT_EQ(from_second.size(), 2u);
+  EXPECT_NE(from_first[0].point, from_first[1].point);
+  EXPECT_NE(from_second[0].point, from_first[0].point);  // (9, 1): a third place
+  EXPECT_NE(from_second[0].point, from_first[1].point);
+  EXPECT_EQ(from_second[1].point, from_first[0].point);  // (1, 1) again
+}
+
 TEST(CalibrationTest, PointsNeededGrowWithTheToleranceTightening) {
   const OneSidedModel one_sided{OneSidedModelParams{}};
   const TwoSidedRatioModel two_sided{TwoSidedModelParams{}};
