@@ -46,6 +46,7 @@ add_library(rttloc_core STATIC
   core/grid_posterior.cpp
   core/import/csv.cpp
   core/import/rtt_walks.cpp
+  core/import/uji_rtt_eval.cpp
   core/json_reader.cpp
   core/locator.cpp
   core/mac.cpp

@@ -137,6 +137,22 @@ with tempfile.TemporaryDirectory() as work:
                   "--out", venue).stdout
     check("10 walks" in summary and "10380 epochs" in summary, "import reports the venue")
 
+    uji = os.path.join(work, "uji")
+    summary = run("import", "uji-rtt-eval", os.path.join(DATA, "uji-rtt-eval"), "--out", uji).stdout
+    check("04_P1-rtt.csv: 1 points, 817 ranges, 3 failed" in summary and
+          "01_rtt-poco.csv: 8 points, 1370 ranges" in summary, "import uji-rtt-eval reports its files")
+    lab = [os.path.join(uji, f"uji-lab-{p}.replay.jsonl") for p in ("P1", "P2", "P3")]
+    fit = json.loads(run("calibrate", "--replay", *lab, "--json", "--points-needed", "0.5").stdout)
+    keys = {(o["oui"], o["mode"]) for o in fit["offsets"]}
+    check(keys == {("90:ca:fa", "two_sided"), ("24:e5:0f", "two_sided")},
+          f"calibrate fits one offset per OUI of the lab ({sorted(keys)})")
+    check(all(k["points"] == 3 for k in fit["points_needed"]["keys"]),
+          "three replays at three points count as three known points")
+    poco = json.loads(run("calibrate", "--replay", os.path.join(uji, "uji-poco.replay.jsonl"),
+                          "--json").stdout)["offsets"]
+    check(len(poco) == 1 and 1.0 < poco[0]["offset_m"] < 2.0,
+          f"the POCO's offset from tape-measured distances is 1-2 m ({poco})")
+
     expect_error(["evaluate", "--site", os.path.join(work, "nope.site.json"), "--replay", replay],
                  ["nope.site.json"], "a missing site is named")
     broken = os.path.join(work, "broken.replay.jsonl")
