@@ -83,7 +83,9 @@ LocatorStep Locator::Advance(double now_s) {
       } else {
         step.errors.push_back(started.error());
       }
-    } else if (radio_.Finished()) {
+    } else if (radio_.Finished() || radio_.RangesExhausted(now_s)) {
+      // Nothing to ask, and a recording that could not answer anyway (say, of APs that the site
+      // does not have): without this the clock would tick on for ever.
       exhausted_ = true;
     }
   }

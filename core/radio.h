@@ -16,9 +16,9 @@
 namespace rttloc::core {
 
 struct RadioCapabilities {
-  int max_peers = 10;           // targets per ranging request
-  bool can_range_dfs = false;   // whether the initiator may range on DFS channels
-  bool one_sided = true;        // modes the initiator offers
+  int max_peers = 10;          // targets per ranging request
+  bool can_range_dfs = false;  // whether the initiator may range on DFS channels
+  bool one_sided = true;       // modes the initiator offers
   bool two_sided = true;
   std::vector<int> bandwidths_mhz = {20, 40, 80};
 };
@@ -51,6 +51,8 @@ class Radio {
   // True once a recording has no scan left to give: a host that does not range (RSSI only) is
   // then done.
   virtual bool ScansExhausted() const { return false; }
+  // True when a recording has no range event at or after `now_s`: no request can be answered.
+  virtual bool RangesExhausted(double /*now_s*/) const { return false; }
 
  protected:
   Radio() = default;

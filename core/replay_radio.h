@@ -27,6 +27,9 @@ class ReplayRadio final : public Radio {
   std::vector<RadioEvent> Poll(double now_s) override;
   bool Finished() const override;
   bool ScansExhausted() const override { return next_scan_ >= replay_.scans.size(); }
+  bool RangesExhausted(double now_s) const override {
+    return replay_.ranges.empty() || replay_.ranges.back().t_s < now_s;
+  }
 
   const Replay& replay() const { return replay_; }
 

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,26 @@
 
 namespace rttloc::daemon {
 namespace {
+
+std::set<core::MacAddress> ReplayBssids(const core::Replay& replay) {
+  std::set<core::MacAddress> bssids;
+  for (const core::ScanEvent& scan : replay.scans) {
+    for (const core::ScanBss& bss : scan.bss) bssids.insert(bss.bssid);
+  }
+  for (const core::RangeEvent& range : replay.ranges) {
+    for (const core::RangeResult& result : range.results) bssids.insert(result.bssid);
+  }
+  return bssids;
+}
+
+// How many of the BSSIDs a replay heard the site lists: none means the wrong site, and no fix.
+size_t KnownBssids(const core::Site& site, const std::set<core::MacAddress>& heard) {
+  size_t known = 0;
+  for (const core::SiteAp& ap : site.aps) {
+    for (const core::MacAddress& bssid : ap.bssids) known += heard.count(bssid);
+  }
+  return known;
+}
 
 struct EvaluateArgs {
   std::string site;
@@ -119,6 +140,13 @@ int Run(const EvaluateArgs& args) {
       std::fprintf(stderr, "rttloc evaluate: %s: no truth lines to evaluate against\n",
                    path.c_str());
       return 1;
+    }
+    if (const auto heard = ReplayBssids(*replay);
+        !heard.empty() && KnownBssids(*site, heard) == 0) {
+      std::fprintf(stderr,
+                   "rttloc evaluate: warning: %s: none of its %zu BSSIDs is an AP of site \"%s\" "
+                   "(is it the site the replay was made for?)\n",
+                   path.c_str(), heard.size(), site->name.c_str());
     }
     auto session = core::ReplaySession::Create(*site, std::move(*replay), config.pipeline,
                                                config.locator, SteadyMs);

@@ -95,5 +95,27 @@ TEST(LocatorTest, NeverHasTwoRequestsInFlight) {
   EXPECT_EQ(fixes, 10u);
 }
 
+// A recording of APs the site does not have (the wrong site for it) gives no request to answer:
+// the run must still end with the recording, not tick on for ever.
+TEST(LocatorTest, EndsARecordingOfApsTheSiteDoesNotHave) {
+  const Site site = ThreeAps();
+  Site other = ThreeAps();
+  other.aps[0].bssids = {Mac("bb:00:00:00:00:01")};
+  other.aps[1].bssids = {Mac("bb:00:00:00:00:02")};
+  other.aps[2].bssids = {Mac("bb:00:00:00:00:03")};
+  auto pipeline = Pipeline::Create(site, PipelineOptions{});
+  ReplayRadio radio(DenseReplay(other));
+  Locator locator(**pipeline, radio, LocatorOptions{});
+  double last_s = 0.0;
+  int steps = 0;
+  while (auto wakeup = locator.NextWakeup()) {
+    last_s = *wakeup;
+    const LocatorStep step = locator.Advance(*wakeup);
+    EXPECT_TRUE(step.fixes.empty());
+    ASSERT_LT(++steps, 1000) << "still running at t = " << last_s << " s";
+  }
+  EXPECT_LE(last_s, 10.5);  // the recording's last range is at 9.75 s
+}
+
 }  // namespace
 }  // namespace rttloc::core

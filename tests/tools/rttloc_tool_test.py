@@ -148,6 +148,10 @@ with tempfile.TemporaryDirectory() as work:
           f"calibrate fits one offset per OUI of the lab ({sorted(keys)})")
     check(all(k["points"] == 3 for k in fit["points_needed"]["keys"]),
           "three replays at three points count as three known points")
+    wrong = run("evaluate", "--site", site, "--replay", lab[0], "--json")
+    check(json.loads(wrong.stdout)["fixes"] == 0 and
+          "none of its 4 BSSIDs is an AP of site" in wrong.stderr,
+          "evaluate on the wrong site ends with no fix and says why")
     poco = json.loads(run("calibrate", "--replay", os.path.join(uji, "uji-poco.replay.jsonl"),
                           "--json").stdout)["offsets"]
     check(len(poco) == 1 and 1.0 < poco[0]["offset_m"] < 2.0,
