@@ -13,6 +13,7 @@ option(RTTLOC_BUILD_TESTS "Build the unit and integration tests" ON)
 option(RTTLOC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(RTTLOC_WERROR "Treat warnings as errors" OFF)
 option(RTTLOC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RTTLOC_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang)" OFF)
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
@@ -31,6 +32,12 @@ if(RTTLOC_SANITIZE)
   target_compile_options(rttloc_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                 -fno-sanitize-recover=undefined)
   target_link_options(rttloc_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(RTTLOC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "RTTLOC_FUZZ needs clang (libFuzzer)")
+  endif()
+  target_compile_options(rttloc_flags INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 # core/: the domain. Pure C++20 + Eigen + nlohmann-json; it cannot see libnl, libsystemd or inih.

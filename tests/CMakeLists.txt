@@ -81,6 +81,30 @@ rttloc_test(georef_test daemon/georef_test.cpp LIBS rttloc_daemon)
 rttloc_test(snapshot_test daemon/snapshot_test.cpp LIBS rttloc_daemon)
 rttloc_test(state_store_test daemon/state_store_test.cpp LIBS rttloc_daemon)
 
+# Fuzz targets (tests/fuzz/README.md). Every build runs each over its committed corpus
+# (tests/fuzz/corpus/<target>); with RTTLOC_FUZZ=ON, clang also builds the libFuzzer binaries
+# that tests/fuzz/run drives.
+function(rttloc_fuzz name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name}_corpus fuzz/${name}.cpp fuzz/corpus_main.cpp)
+  target_link_libraries(${name}_corpus PRIVATE ${ARG_LIBS} rttloc_flags)
+  add_test(NAME ${name}_corpus
+           COMMAND ${name}_corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
+  if(RTTLOC_FUZZ)
+    add_executable(${name} fuzz/${name}.cpp)
+    target_link_libraries(${name} PRIVATE ${ARG_LIBS} rttloc_flags)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  endif()
+endfunction()
+rttloc_fuzz(csv_fuzz LIBS rttloc::core)
+rttloc_fuzz(site_fuzz LIBS rttloc::core)
+rttloc_fuzz(offset_state_fuzz LIBS rttloc::core)
+rttloc_fuzz(replay_fuzz LIBS rttloc::core)
+rttloc_fuzz(config_fuzz LIBS rttloc_config)
+rttloc_fuzz(netlink_fuzz LIBS rttloc::nl80211)
+add_executable(netlink_seeds fuzz/netlink_seeds.cpp)  # writes corpus/netlink_fuzz
+target_link_libraries(netlink_seeds PRIVATE rttloc::nl80211 rttloc_flags)
+
 # Integration tests: the real programs on private dbus-daemons, driven by clients we did not write
 # (busctl, gdbus, python3-dbus). The system's python3 is the one with python3-dbus.
 find_program(RTTLOC_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
