@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <string_view>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
@@ -21,6 +22,16 @@ inline std::string_view AsText(const uint8_t* data, size_t size) {
 [[noreturn]] inline void Fail(const char* what, const std::string& detail) {
   std::fprintf(stderr, "fuzz property failed: %s: %s\n", what, detail.c_str());
   std::abort();
+}
+
+// A value parsed from the input, written back with `write`, must parse again (`parse`) and write
+// the same text: what rttloc writes, it reads back unchanged.
+template <typename Value, typename Parse, typename Write>
+void ExpectRoundTrip(const char* what, const Value& value, Parse parse, Write write) {
+  const std::string written = write(value);
+  auto again = parse(written);
+  if (!again) Fail(what, again.error().ToString());
+  if (write(*again) != written) Fail(what, written);
 }
 
 }  // namespace rttloc::fuzz

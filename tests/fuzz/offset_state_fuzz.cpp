@@ -7,11 +7,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace rttloc::core;
   auto state = ParseOffsetState(rttloc::fuzz::AsText(data, size), "fuzz-state.json");
   if (!state) return 0;
-  const std::string written = OffsetStateToJson(*state);
-  auto again = ParseOffsetState(written, "written-state.json");
-  if (!again) rttloc::fuzz::Fail("a written state file parses", again.error().ToString());
-  if (OffsetStateToJson(*again) != written) {
-    rttloc::fuzz::Fail("a written state file round-trips", written);
-  }
+  rttloc::fuzz::ExpectRoundTrip(
+      "a written state file reads back the same", *state,
+      [](const std::string& text) { return ParseOffsetState(text, "written-state.json"); },
+      OffsetStateToJson);
   return 0;
 }

@@ -28,10 +28,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace rttloc::core;
   auto replay = ParseReplay(rttloc::fuzz::AsText(data, size), "fuzz.replay.jsonl");
   if (!replay) return 0;
-  const std::string written = ReplayToText(*replay);
-  auto again = ParseReplay(written, "written.replay.jsonl");
-  if (!again) rttloc::fuzz::Fail("a written replay parses", again.error().ToString());
-  if (ReplayToText(*again) != written) rttloc::fuzz::Fail("a written replay round-trips", written);
+  rttloc::fuzz::ExpectRoundTrip(
+      "a written replay reads back the same", *replay,
+      [](const std::string& text) { return ParseReplay(text, "written.replay.jsonl"); },
+      ReplayToText);
 
   if (replay->scans.size() + replay->ranges.size() > kMaxEvents) return 0;
   double first_s = INFINITY, last_s = -INFINITY;

@@ -6,9 +6,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace rttloc::core;
   auto site = ParseSite(rttloc::fuzz::AsText(data, size), "fuzz.site.json");
   if (!site) return 0;
-  const std::string written = SiteToJson(*site);
-  auto again = ParseSite(written, "written.site.json");
-  if (!again) rttloc::fuzz::Fail("a written site parses", again.error().ToString());
-  if (SiteToJson(*again) != written) rttloc::fuzz::Fail("a written site round-trips", written);
+  rttloc::fuzz::ExpectRoundTrip(
+      "a written site reads back the same", *site,
+      [](const std::string& text) { return ParseSite(text, "written.site.json"); }, SiteToJson);
   return 0;
 }
