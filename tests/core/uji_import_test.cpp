@@ -276,6 +276,14 @@ TEST_F(UjiBadInputTest, ARangeFileThatMatchesNoApOfTheTableIsRefused) {
   EXPECT_THAT(ImportError(), HasSubstr("04_P2-rtt.csv: the mean range to 90:ca:fa:8b:13:b4"));
 }
 
+TEST_F(UjiBadInputTest, TwoMacsThatLookLikeOneApAreRefused) {
+  // P2's mean ranges to AP1 and AP2 swapped: at P2 the first MAC now looks like AP2.
+  Replace("04_rtt-multiple-emitters.csv", "P2,AP1,2545.4202898550725", "P2,AP1,6219.666666666667");
+  Replace("04_rtt-multiple-emitters.csv", "P2,AP2,6219.666666666667", "P2,AP2,2545.4202898550725");
+  EXPECT_THAT(ImportError(), HasSubstr("04_P2-rtt.csv: 90:ca:fa:8b:13:b4 and 90:ca:fa:8b:26:29 "
+                                       "both look like AP2"));
+}
+
 TEST_F(UjiBadInputTest, AnIncompleteDistanceTableIsRefused) {
   std::string text = Read("04_rtt-multiple-emitters.csv");
   text = text.substr(0, text.rfind("P3,AP4"));
