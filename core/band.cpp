@@ -49,9 +49,8 @@ Result<SubBand> ParseSubBand(std::string_view name) {
   for (SubBand sub_band : kAllSubBands) {
     if (SubBandName(sub_band) == name) return sub_band;
   }
-  return MakeError(ErrorCode::kParse,
-                   "unknown band '" + std::string(name) +
-                       "' (want one of 2g4, 5g-low, 5g-dfs, 5g-high, 6g)");
+  return MakeError(ErrorCode::kParse, "unknown band '" + std::string(name) +
+                                          "' (want one of 2g4, 5g-low, 5g-dfs, 5g-high, 6g)");
 }
 
 std::string_view BandFamilyName(BandFamily family) {
@@ -64,6 +63,17 @@ std::string_view BandFamilyName(BandFamily family) {
       return "6GHz";
   }
   return "?";
+}
+
+Result<void> CheckAssumedChannel(int freq_mhz, int bw_mhz) {
+  if (!SubBandFromFrequency(freq_mhz)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "freq_mhz " + std::to_string(freq_mhz) + " is not a Wi-Fi channel");
+  }
+  if (bw_mhz <= 0 || bw_mhz > 320) {
+    return MakeError(ErrorCode::kInvalidArgument, "bw_mhz must be 1..320");
+  }
+  return Ok();
 }
 
 }  // namespace rttloc::core

@@ -452,13 +452,7 @@ std::string VenueName(const fs::path& venue_dir) {
 }
 
 Result<void> CheckOptions(const RttWalksOptions& options) {
-  if (!SubBandFromFrequency(options.freq_mhz)) {
-    return MakeError(ErrorCode::kInvalidArgument,
-                     "freq_mhz " + std::to_string(options.freq_mhz) + " is not a Wi-Fi channel");
-  }
-  if (options.bw_mhz <= 0 || options.bw_mhz > 320) {
-    return MakeError(ErrorCode::kInvalidArgument, "bw_mhz must be 1..320");
-  }
+  RTTLOC_RETURN_IF_ERROR(CheckAssumedChannel(options.freq_mhz, options.bw_mhz));
   if (!(options.scan_interval_s > 0.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "scan_interval_s must be positive");
   }

@@ -8,12 +8,12 @@ namespace {
 TEST(SubBandTest, ChannelCentresMapToTheirSubBands) {
   EXPECT_EQ(SubBandFromFrequency(2412), SubBand::k2g4);
   EXPECT_EQ(SubBandFromFrequency(2484), SubBand::k2g4);
-  EXPECT_EQ(SubBandFromFrequency(5180), SubBand::k5gLow);  // channel 36
-  EXPECT_EQ(SubBandFromFrequency(5240), SubBand::k5gLow);  // channel 48
-  EXPECT_EQ(SubBandFromFrequency(5260), SubBand::k5gDfs);  // channel 52
-  EXPECT_EQ(SubBandFromFrequency(5320), SubBand::k5gDfs);  // channel 64
-  EXPECT_EQ(SubBandFromFrequency(5500), SubBand::k5gDfs);  // channel 100
-  EXPECT_EQ(SubBandFromFrequency(5720), SubBand::k5gDfs);  // channel 144
+  EXPECT_EQ(SubBandFromFrequency(5180), SubBand::k5gLow);   // channel 36
+  EXPECT_EQ(SubBandFromFrequency(5240), SubBand::k5gLow);   // channel 48
+  EXPECT_EQ(SubBandFromFrequency(5260), SubBand::k5gDfs);   // channel 52
+  EXPECT_EQ(SubBandFromFrequency(5320), SubBand::k5gDfs);   // channel 64
+  EXPECT_EQ(SubBandFromFrequency(5500), SubBand::k5gDfs);   // channel 100
+  EXPECT_EQ(SubBandFromFrequency(5720), SubBand::k5gDfs);   // channel 144
   EXPECT_EQ(SubBandFromFrequency(5745), SubBand::k5gHigh);  // channel 149
   EXPECT_EQ(SubBandFromFrequency(5885), SubBand::k5gHigh);  // channel 177
   EXPECT_EQ(SubBandFromFrequency(5955), SubBand::k6g);
@@ -59,6 +59,18 @@ TEST(SubBandTest, FamiliesAndDfs) {
   EXPECT_EQ(FamilyOf(SubBand::k6g), BandFamily::k6g);
   EXPECT_TRUE(IsDfs(SubBand::k5gDfs));
   EXPECT_FALSE(IsDfs(SubBand::k5gHigh));
+}
+
+TEST(SubBandTest, AnAssumedChannelMustBeAWiFiOne) {
+  EXPECT_TRUE(CheckAssumedChannel(5180, 80));
+  EXPECT_TRUE(CheckAssumedChannel(2412, 20));
+  auto off_channel = CheckAssumedChannel(5000, 80);
+  ASSERT_FALSE(off_channel);
+  EXPECT_EQ(off_channel.error().message, "freq_mhz 5000 is not a Wi-Fi channel");
+  auto no_width = CheckAssumedChannel(5180, 0);
+  ASSERT_FALSE(no_width);
+  EXPECT_EQ(no_width.error().message, "bw_mhz must be 1..320");
+  EXPECT_FALSE(CheckAssumedChannel(5180, 321));
 }
 
 }  // namespace
