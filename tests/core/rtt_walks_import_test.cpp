@@ -3,12 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "core/file_io.h"
+#include "tests/core/temp_dir.h"
 
 namespace rttloc::core {
 namespace {
@@ -31,16 +31,6 @@ std::string WalkHeader(std::initializer_list<int> aps, const std::string& truth_
 
 class RttWalksImportTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "rttloc_rtt_walks_XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    root_ = pattern;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(root_, ec);
-  }
-
   void Write(const fs::path& relative, const std::string& text) {
     const fs::path path = root_ / relative;
     fs::create_directories(path.parent_path());
@@ -80,7 +70,8 @@ class RttWalksImportTest : public ::testing::Test {
     return root_ / "Conference Room";
   }
 
-  fs::path root_;
+  test::TempDir temp_{"rttloc_rtt_walks_"};
+  const fs::path root_ = temp_.path();
 };
 
 TEST_F(RttWalksImportTest, BuildsTheSiteFromTheApTableAndTheWalks) {

@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,6 +13,7 @@
 #include "core/file_io.h"
 #include "core/import/csv.h"
 #include "core/import/uji_rtt_eval.h"
+#include "tests/core/temp_dir.h"
 
 namespace rttloc::core {
 namespace {
@@ -185,9 +185,8 @@ TEST(UjiImportTest, PutsThePhoneAtEachRealDistanceFromItsAp) {
 TEST(UjiImportTest, WritesReplaysAndSitesThatParse) {
   auto data = ImportUjiRttEval(kData);
   ASSERT_TRUE(data) << data.error().ToString();
-  std::string pattern = (fs::temp_directory_path() / "rttloc_uji_XXXXXX").string();
-  ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-  auto written = WriteUjiRttEval(*data, pattern);
+  const test::TempDir out("rttloc_uji_");
+  auto written = WriteUjiRttEval(*data, out.path());
   ASSERT_TRUE(written) << written.error().ToString();
   EXPECT_EQ(written->size(), 8u);  // 2 sites, 3 + 3 replays
   for (const fs::path& path : *written) {
@@ -199,22 +198,17 @@ TEST(UjiImportTest, WritesReplaysAndSitesThatParse) {
       EXPECT_TRUE(replay) << replay.error().ToString();
     }
   }
-  fs::remove_all(pattern);
 }
 
 // A copy of the data set in a temporary folder, one file of which a test spoils.
 class UjiBadInputTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "rttloc_uji_bad_XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    root_ = pattern;
     fs::copy(kData, root_);
     for (const auto& entry : fs::directory_iterator(root_)) {
       fs::permissions(entry.path(), fs::perms::owner_write, fs::perm_options::add);
     }
   }
-  void TearDown() override { fs::remove_all(root_); }
 
   std::string Read(const std::string& name) { return *ReadFileText(root_ / name); }
   void Write(const std::string& name, const std::string& text) {
@@ -233,7 +227,8 @@ class UjiBadInputTest : public ::testing::Test {
     return data.error().ToString();
   }
 
-  fs::path root_;
+  test::TempDir temp_{"rttloc_uji_bad_"};
+  const fs::path root_ = temp_.path();
 };
 
 TEST_F(UjiBadInputTest, AMissingFileIsNamed) {

@@ -11,6 +11,7 @@
 
 #include "core/file_io.h"
 #include "core/offset_state.h"
+#include "tests/core/temp_dir.h"
 
 namespace rttloc::daemon {
 namespace {
@@ -19,15 +20,6 @@ namespace fs = std::filesystem;
 
 class StateStoreTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char pattern[] = "/tmp/rttloc-state-XXXXXX";
-    ASSERT_NE(mkdtemp(pattern), nullptr);
-    dir_ = pattern;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
   std::vector<std::string> Names() const {
     std::vector<std::string> names;
     for (const auto& entry : fs::directory_iterator(dir_)) {
@@ -38,7 +30,8 @@ class StateStoreTest : public ::testing::Test {
   }
   static std::string Read(const fs::path& path) { return core::ReadFileText(path).value(); }
 
-  fs::path dir_;
+  test::TempDir temp_{"rttloc-state-"};
+  const fs::path dir_ = temp_.path();
 };
 
 std::vector<core::LearnedOffset> Learned() {
