@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <utility>
 
+#include "core/band.h"
 #include "core/nelder_mead.h"
+#include "core/ranging.h"
 
 namespace rttloc::core {
 namespace {
@@ -138,30 +142,29 @@ const std::vector<float>& SelfCalibrator::FloorMixture(int ap_index, RangingMode
   return mixture;
 }
 
-void SelfCalibrator::Initialise(KeyState& state) {
-  const RangingMode mode = state.learned.key.mode;
+std::optional<SelfCalibrator::InitialEstimate> SelfCalibrator::EstimateInitial(
+    RangingMode mode, const std::deque<Sample>& samples) {
   const bool one_sided = mode == RangingMode::kOneSided;
   const double low = one_sided ? kOneSidedSearchLowM : kTwoSidedSearchLowM;
   const double high = one_sided ? kOneSidedSearchHighM : kTwoSidedSearchHighM;
   size_t with_fix = 0;
   std::vector<int> aps;
-  for (const Sample& sample : state.samples) {
+  for (const Sample& sample : samples) {
     with_fix += sample.distance_m >= 0.0;
     if (std::find(aps.begin(), aps.end(), sample.ap_index) == aps.end())
       aps.push_back(sample.ap_index);
   }
-  const bool from_fixes = 2 * with_fix >= state.samples.size();
+  const bool from_fixes = 2 * with_fix >= samples.size();
   if (!from_fixes && aps.size() < options_.floor_init_min_aps &&
-      state.samples.size() < options_.floor_init_patience * options_.init_samples) {
-    return;  // wait for fixes from the other keys
+      samples.size() < options_.floor_init_patience * options_.init_samples) {
+    return std::nullopt;  // wait for fixes from the other keys
   }
-  double offset = 0.0;
   if (from_fixes) {
     // The filter already knows roughly where it is: fit the offset to those fixes.
     const ObservationModel& model = ModelFor(mode);
     auto nll = [&](double o) {
       double total = 0.0;
-      for (const Sample& sample : state.samples) {
+      for (const Sample& sample : samples) {
         if (sample.distance_m >= 0.0) {
           total -= std::log(model.Density(sample.measured_m - o, sample.distance_m));
         }
@@ -172,7 +175,7 @@ void SelfCalibrator::Initialise(KeyState& state) {
     // that +-kFixInitWindowM (on the same 0.5 m lattice as the whole search), not 3000 m, which
     // took an epoch 7-11 ms.
     std::vector<double> implied;
-    for (const Sample& sample : state.samples) {
+    for (const Sample& sample : samples) {
       if (sample.distance_m >= 0.0) implied.push_back(sample.measured_m - sample.distance_m);
     }
     const auto middle = implied.begin() + static_cast<std::ptrdiff_t>(implied.size() / 2);
@@ -181,38 +184,73 @@ void SelfCalibrator::Initialise(KeyState& state) {
     const double scan_low = std::max(
         low, low + kScanStepM * std::floor((*middle - kFixInitWindowM - low) / kScanStepM));
     const double scan_high = std::min(high, *middle + kFixInitWindowM);
-    offset = MinimizeScan(nll, scan_low, std::max(scan_low, scan_high), kScanStepM);
-    state.learned.sd_m = options_.fix_init_sd_m;
-  } else {
-    std::vector<const std::vector<float>*> mixtures;
-    for (const Sample& sample : state.samples) {
-      mixtures.push_back(&FloorMixture(sample.ap_index, mode));
-    }
-    // Off the mixture's table, a corrected range is as unlikely as an outlier can be.
-    const float floor = static_cast<float>(ModelFor(mode).Density(1e6, 10.0));
-    auto nll = [&](double o) {
-      double total = 0.0;
-      for (size_t i = 0; i < state.samples.size(); ++i) {
-        const double u = (state.samples[i].measured_m - o - kMixtureLowM) / kMixtureStepM;
-        const std::vector<float>& mixture = *mixtures[i];
-        float density = floor;
-        if (u >= 0.0 && u < static_cast<double>(mixture.size() - 1)) {
-          density = std::max(floor, mixture[static_cast<size_t>(u + 0.5)]);
-        }
-        total -= std::log(density);
-      }
-      return total;
-    };
-    offset = MinimizeScan(nll, low, high, 0.5);
-    state.learned.sd_m = options_.floor_init_sd_m;
+    return InitialEstimate{MinimizeScan(nll, scan_low, std::max(scan_low, scan_high), kScanStepM),
+                           options_.fix_init_sd_m, true};
   }
-  state.learned.offset_m = offset;
+  std::vector<const std::vector<float>*> mixtures;
+  for (const Sample& sample : samples) mixtures.push_back(&FloorMixture(sample.ap_index, mode));
+  // Off the mixture's table, a corrected range is as unlikely as an outlier can be.
+  const float floor = static_cast<float>(ModelFor(mode).Density(1e6, 10.0));
+  auto nll = [&](double o) {
+    double total = 0.0;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const double u = (samples[i].measured_m - o - kMixtureLowM) / kMixtureStepM;
+      const std::vector<float>& mixture = *mixtures[i];
+      float density = floor;
+      if (u >= 0.0 && u < static_cast<double>(mixture.size() - 1)) {
+        density = std::max(floor, mixture[static_cast<size_t>(u + 0.5)]);
+      }
+      total -= std::log(density);
+    }
+    return total;
+  };
+  return InitialEstimate{MinimizeScan(nll, low, high, 0.5), options_.floor_init_sd_m, false};
+}
+
+void SelfCalibrator::Initialise(KeyState& state) {
+  const std::optional<InitialEstimate> estimate =
+      EstimateInitial(state.learned.key.mode, state.samples);
+  if (!estimate) return;
+  state.learned.offset_m = estimate->offset_m;
+  state.learned.sd_m = estimate->sd_m;
   state.learned.n = state.samples.size();
   state.learned.source = OffsetSource::kInitialised;
-  state.learned.mismatch = std::fabs(offset - Prior(state.learned.key)) > options_.mismatch_m;
+  state.learned.mismatch =
+      std::fabs(estimate->offset_m - Prior(state.learned.key)) > options_.mismatch_m;
   state.usable = true;
   // Learning starts afresh: the samples kept are those with a distance.
   std::erase_if(state.samples, [](const Sample& sample) { return sample.distance_m < 0.0; });
+  state.nll.clear();
+  state.since_refit = 0;
+}
+
+void SelfCalibrator::CheckRestored(KeyState& state) {
+  const std::optional<InitialEstimate> estimate =
+      EstimateInitial(state.learned.key.mode, state.first_ranges);
+  if (!estimate) return;
+  const size_t checked = state.first_ranges.size();
+  state.first_ranges.clear();
+  // A restored offset stands unless a fresh start would reject it: more than twice that start's
+  // own uncertainty away, which a short start's ranges cannot otherwise resolve.
+  if (std::fabs(estimate->offset_m - state.learned.offset_m) <= 2.0 * estimate->sd_m) {
+    state.floor_checked = true;
+    state.checking = !estimate->from_fixes;
+    if (!state.checking) state.first_ranges.shrink_to_fit();
+    return;
+  }
+  state.checking = false;
+  state.first_ranges.shrink_to_fit();
+  stale_restores_.push_back(
+      {state.learned.key, state.learned.offset_m, estimate->offset_m, checked});
+  state.learned.offset_m = estimate->offset_m;
+  state.learned.sd_m = estimate->sd_m;
+  state.learned.n = checked;
+  state.learned.source = OffsetSource::kInitialised;
+  state.learned.mismatch =
+      std::fabs(estimate->offset_m - Prior(state.learned.key)) > options_.mismatch_m;
+  // The samples the restored offset stood for are of another offset: forget them. The window's
+  // own samples stay, since a (range, distance) pair does not depend on the offset.
+  state.restored_samples = 0;
   state.nll.clear();
   state.since_refit = 0;
 }
@@ -325,6 +363,14 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       }
       continue;
     }
+    if (state.checking && (confident || !state.floor_checked)) {
+      state.first_ranges.push_back(
+          {range.measured_m, static_cast<float>(distance_m), static_cast<int32_t>(range.ap_index)});
+      if (state.first_ranges.size() >= options_.init_samples) CheckRestored(state);
+      while (state.first_ranges.size() > options_.floor_init_patience * options_.init_samples) {
+        state.first_ranges.pop_front();
+      }
+    }
     if (!confident) continue;
     const Sample sample{range.measured_m, static_cast<float>(distance_m),
                         static_cast<int32_t>(range.ap_index)};
@@ -336,6 +382,22 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
     }
     if (++state.since_refit >= options_.refit_every) Refit(state);
   }
+}
+
+std::string StaleRestoreMessage(const StaleRestore& stale) {
+  char numbers[160];
+  std::snprintf(numbers, sizeof numbers,
+                " (%.1f m) is %.1f m from what its first %zu ranges say (%.1f m): learning it "
+                "again from there",
+                stale.restored_m, std::fabs(stale.initialised_m - stale.restored_m), stale.ranges,
+                stale.initialised_m);
+  return "the restored offset of " + stale.key.oui.ToString() + " " +
+         std::string(SubBandName(stale.key.band)) + " " +
+         std::string(RangingModeName(stale.key.mode)) + numbers;
+}
+
+std::vector<StaleRestore> SelfCalibrator::TakeStaleRestores() {
+  return std::exchange(stale_restores_, {});
 }
 
 std::vector<LearnedOffset> SelfCalibrator::Offsets() const {
@@ -355,6 +417,11 @@ void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
     state.usable = true;
     state.restored_offset_m = offset.offset_m;
     state.restored_samples = offset.n;
+    // A one-sided offset may have changed since it was saved (another NIC, new AP firmware):
+    // its first ranges are checked the way a first start would initialise it.
+    state.checking = offset.key.mode == RangingMode::kOneSided;
+    state.floor_checked = false;
+    state.first_ranges.clear();
     state.samples.clear();
     state.nll.clear();
     state.since_refit = 0;

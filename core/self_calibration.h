@@ -32,6 +32,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -85,6 +86,17 @@ struct LearnedOffset {
   double sd_m = 0.0;      // how uncertain it still is (0 for the site's)
 };
 
+// A restored offset that its first ranges contradicted, and what replaced it.
+struct StaleRestore {
+  OffsetKey key;
+  double restored_m = 0.0;  // as restored, or as refined since
+  double initialised_m = 0.0;
+  size_t ranges = 0;  // the ranges it was checked against
+};
+// "the restored offset of a0:b1:c2 2g4 one_sided (2720.4 m) is 150.0 m from what its first 60
+// ranges say (2570.4 m): learning it again from there"
+std::string StaleRestoreMessage(const StaleRestore& stale);
+
 // One successful range of an epoch, raw.
 struct ObservedRange {
   OffsetKey key;
@@ -125,7 +137,14 @@ class SelfCalibrator {
   // offset stands in for the samples it was learned from (`n`, at most a window) for as long as
   // the window would still hold them, so that a restart changes what is learned no more than a
   // run that never stopped. Keys the site fixes are ignored.
+  // A restored one-sided offset is checked once its first `init_samples` ranges have come, by
+  // estimating the offset afresh from them as a first start would; one more than twice that
+  // estimate's uncertainty away is stale (the NIC or the AP's firmware changed) and is replaced by
+  // the estimate, forgetting the samples it stood for. A check made without fixes (from the
+  // floor, 30 m of doubt) is repeated from fixes once the filter has them (10 m).
   void Restore(const std::vector<LearnedOffset>& offsets);
+  // The restored offsets found stale since the last call.
+  std::vector<StaleRestore> TakeStaleRestores();
 
  private:
   struct Sample {
@@ -146,13 +165,28 @@ class SelfCalibrator {
     // A restored offset and how many samples it stands for (0: none restored).
     double restored_offset_m = 0.0;
     size_t restored_samples = 0;
+    // A restored offset being checked, and the first ranges (with distances when known) since.
+    // A check from the floor alone can only find a gross error: one from fixes follows it, on
+    // ranges with fixes only.
+    bool checking = false;
+    bool floor_checked = false;
+    std::deque<Sample> first_ranges;
   };
+  struct InitialEstimate {
+    double offset_m;
+    double sd_m;
+    bool from_fixes;  // rather than from the floor
+  };
+  // A first offset from ranges collected without it, or nullopt while it should wait for fixes.
+  std::optional<InitialEstimate> EstimateInitial(RangingMode mode,
+                                                 const std::deque<Sample>& samples);
   // The prior of a key never seen: usable at once for two-sided keys.
   LearnedOffset PriorOffset(const OffsetKey& key) const;
 
   const ObservationModel& ModelFor(RangingMode mode) const;
   double Prior(const OffsetKey& key) const;
   void Initialise(KeyState& state);
+  void CheckRestored(KeyState& state);
   void Refit(KeyState& state);
   // Adds `sign` times the sample's negative log-likelihood to table entries [first, last).
   void AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
@@ -173,6 +207,7 @@ class SelfCalibrator {
   std::vector<Eigen::Vector3d> ap_positions_m_;  // absolute
   std::map<OffsetKey, KeyState> keys_;
   std::map<std::pair<int, RangingMode>, std::vector<float>> mixtures_;
+  std::vector<StaleRestore> stale_restores_;
 };
 
 }  // namespace rttloc::core

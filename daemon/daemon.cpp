@@ -275,6 +275,9 @@ void Daemon::Step() {
     for (size_t i = 0; i < step.fixes.size(); ++i) {
       Publish(step.fixes[i], i < step.update_ms.size() ? step.update_ms[i] : NAN);
     }
+    for (const core::StaleRestore& stale : e.pipeline->TakeStaleRestores()) {
+      Log(LogLevel::kWarning, "%s", core::StaleRestoreMessage(stale).c_str());
+    }
     if (!step.fixes.empty() && host_now >= next_housekeeping_s_ && !housekeeping_deferred_) {
       // Housekeeping can mean a hundred AP signals: let the fix's go out first (once: a fast
       // replay has a fix in every step).

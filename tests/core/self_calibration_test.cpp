@@ -236,6 +236,58 @@ TEST_F(SelfCalibrationTest, RestoredOffsetsAreUsedAtOnceAndPriorsAreNotRestored)
   EXPECT_FALSE(calibrator.Offset(kOdd).has_value());
 }
 
+// A restored offset that is grossly wrong (the NIC changed, or the AP's firmware) is found on its
+// first ranges, with fixes or without, and learned again from them; the samples it stood for are
+// forgotten, so it does not linger halfway.
+TEST_F(SelfCalibrationTest, AStaleRestoredOffsetIsFoundAndLearnedAgain) {
+  for (const bool fixes : {true, false}) {
+    SCOPED_TRACE(fixes ? "with fixes" : "without fixes");
+    SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+    calibrator.Restore({{kMain, 2762.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    Feed(calibrator, 7, 2612.0, fixes);  // 56 ranges: not checked yet
+    EXPECT_TRUE(calibrator.TakeStaleRestores().empty());
+    Feed(calibrator, 1, 2612.0, fixes, 0.0, 7);
+    const std::vector<StaleRestore> stale = calibrator.TakeStaleRestores();
+    ASSERT_EQ(stale.size(), 1u);
+    EXPECT_EQ(stale[0].key, kMain);
+    EXPECT_NEAR(stale[0].restored_m, 2762.0, 0.5);  // its refits moved it a little
+    EXPECT_NEAR(stale[0].initialised_m, 2612.0, 10.0);
+    EXPECT_EQ(stale[0].ranges, SelfCalibrationOptions{}.init_samples);
+    EXPECT_TRUE(calibrator.TakeStaleRestores().empty());  // taken once
+    EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kInitialised);
+    EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, stale[0].initialised_m);
+    Feed(calibrator, 250, 2612.0, /*fixes=*/true, 0.0, 8);
+    EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
+    EXPECT_TRUE(calibrator.TakeStaleRestores().empty());  // checked once per restore
+  }
+}
+
+// A check without fixes has the floor's 30 m of doubt, so it lets 25 m pass; the check from fixes
+// that follows has 10 m and does not.
+TEST_F(SelfCalibrationTest, ACheckFromTheFloorIsFollowedByOneFromFixes) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2637.0, 5000, OffsetSource::kLearned, false, 0.5}});
+  Feed(calibrator, 16, 2612.0, /*fixes=*/false);  // two floor checks' worth
+  EXPECT_TRUE(calibrator.TakeStaleRestores().empty());
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2637.0);
+  Feed(calibrator, 8, 2612.0, /*fixes=*/true, 0.0, 16);
+  const std::vector<StaleRestore> stale = calibrator.TakeStaleRestores();
+  ASSERT_EQ(stale.size(), 1u);
+  EXPECT_NEAR(stale[0].initialised_m, 2612.0, 3.0);
+  EXPECT_EQ(StaleRestoreMessage({kMain, 2637.0, 2612.04, 64}),
+            "the restored offset of a0:00:00 5g-low one_sided (2637.0 m) is 25.0 m from what its "
+            "first 64 ranges say (2612.0 m): learning it again from there");
+}
+
+TEST_F(SelfCalibrationTest, ARestoredOffsetTheRangesBearOutIsKept) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2620.0, 1000, OffsetSource::kLearned, false, 0.5}});  // 8 m off
+  Feed(calibrator, 125, 2612.0, /*fixes=*/true);
+  EXPECT_TRUE(calibrator.TakeStaleRestores().empty());
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2616.0, 0.6);  // half its samples' weight
+  EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);
+}
+
 TEST(SelfCalibrationOptionsTest, ValidateRejectsNonsense) {
   SelfCalibrationOptions options;
   EXPECT_TRUE(options.Validate().has_value());

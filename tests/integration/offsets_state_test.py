@@ -2,7 +2,8 @@
 """Learned offsets persist: rttlocd on the simulated box store whose site file has no offsets
 learns them, saves them to its state file, and after kill -9 and a restart has them back at once
 (source "restored", the same values). A torn state file is set aside with one warning and the
-daemon runs on; another site's file is ignored; without a state directory nothing is written.
+daemon runs on; a restored offset its first ranges contradict is learned again; another site's
+file is ignored; without a state directory nothing is written.
 With legacy APs (`SimFtmResponders=no`) the ranges are one-sided and their ~2600 m offsets are
 learned. `rttlocctl offsets` shows all of it through the public D-Bus API."""
 import glob
@@ -202,6 +203,45 @@ class OffsetsStateTest(unittest.TestCase):
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
         saved = {key(e) for e in harness.read_json(self.state_file)["offsets"]}
         self.assertTrue({key(r) for r in interior} <= saved, saved)
+
+    def test_a_stale_restored_offset_is_found_and_learned_again(self):
+        # A state file from before a change of NIC or AP firmware: the store's own vendor's
+        # one-sided offsets are 150 m off. Its first ranges say so; it is learned again, saved.
+        with open(self.config, "w") as f:
+            f.write("[Daemon]\nSimFtmResponders=no\n[Calibration]\nSaveIntervalSec=1\n")
+        stale_keys = [k for k in self.true_offsets if k[0] == "a0:b1:c2" and k[2] == "one_sided"
+                      and k[1] != "5g-dfs"]
+        self.assertEqual(len(stale_keys), 3, self.true_offsets)
+        with open(self.state_file, "w") as f:
+            json.dump({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
+                       "written_usec": 1, "offsets": [
+                           {"oui": k[0], "band": k[1], "mode": k[2],
+                            "offset_m": self.true_offsets[k] + 150.0, "sd_m": 0.5, "n": 20000,
+                            "source": "learned", "mismatch": False} for k in stale_keys]}, f)
+        daemon = self.start(LEARN_SPEED)
+        deadline = time.monotonic() + 150
+        while True:
+            if daemon.proc.poll() is not None:
+                self.fail(f"rttlocd exited ({daemon.proc.returncode}): {daemon.read_log()}")
+            warnings = [line for line in daemon.read_log().splitlines()
+                        if "the restored offset of" in line]
+            if len(warnings) == len(stale_keys):
+                break
+            if time.monotonic() > deadline:
+                self.fail(f"not all stale offsets found within 150 s: {daemon.read_log()}")
+            time.sleep(0.5)
+        for line in warnings:
+            self.assertRegex(line, r"warning: the restored offset of a0:b1:c2 \S+ one_sided "
+                                   r"\(\d+\.\d m\) is \d+\.\d m from what its first \d+ "
+                                   r"ranges say \(\d+\.\d m\): learning it again from there$")
+        rows = {key(r): r for r in offsets(self.bus)}
+        for k in stale_keys:
+            self.assertIn(rows[k]["source"], LEARNED, rows[k])
+            self.assertLess(abs(rows[k]["offset_m"] - self.true_offsets[k]), 30.0, rows[k])
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        saved = {key(e): e for e in harness.read_json(self.state_file)["offsets"]}
+        for k in stale_keys:
+            self.assertLess(abs(saved[k]["offset_m"] - self.true_offsets[k]), 30.0, saved[k])
 
     def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):
         good = json.dumps({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
