@@ -10,6 +10,7 @@
 #define RTTLOC_CORE_DEVICE_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -47,8 +48,8 @@ struct DeviceInfo {
   MacAddress address;
   uint32_t wiphy = 0;
   bool ftm_initiator = false;
-  uint32_t max_peers = 0;               // FTM peers per request
-  std::vector<std::string> bandwidths;  // FTM bandwidths offered: "20", "40", "80", "160", ...
+  uint32_t max_peers = 0;                  // FTM peers per request
+  std::vector<std::string> bandwidths;     // FTM bandwidths offered: "20", "40", "80", "160", ...
   std::vector<std::string> ranging_modes;  // RangingModeName()s offered ("two_sided", "one_sided")
   DeviceState state = DeviceState::kUnsupported;
 
@@ -71,6 +72,10 @@ class DeviceRadio : public Radio {
   virtual void OnReadable(int fd, double now_s) = 0;
   virtual std::vector<DeviceInfo> Devices() const = 0;
   virtual RadioHealth Health() const = 0;
+  // What one-sided offsets depend on besides the APs: the driver and firmware of the interface it
+  // ranges with ("iwlwifi 72.daa05125.0"). Empty when they cannot be read; nullopt until an
+  // interface is chosen.
+  virtual std::optional<std::string> Identity() const = 0;
 };
 
 }  // namespace rttloc::core

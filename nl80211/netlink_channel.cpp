@@ -1,13 +1,18 @@
 // libnl-genl-3 sockets for the transport. libnl only creates, connects and configures the sockets
 // and resolves names; messages are framed by nl80211/netlink.h and moved with send/recv.
 #include <errno.h>
+#include <linux/ethtool.h>
 #include <linux/netlink.h>
 #include <linux/nl80211.h>
+#include <linux/sockios.h>
+#include <net/if.h>
 #include <netlink/genl/ctrl.h>
 #include <netlink/genl/genl.h>
 #include <netlink/netlink.h>
 #include <netlink/socket.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <cstring>
 #include <memory>
@@ -126,6 +131,32 @@ class NetlinkChannelFactory final : public ChannelFactory {
     if (int err = nl_socket_set_nonblocking(sk.get()); err < 0)
       return LibnlError("set non-blocking", err);
     return std::unique_ptr<Channel>(std::make_unique<NetlinkChannel>(std::move(sk), *family_));
+  }
+
+  core::Result<DriverInfo> ReadDriverInfo(const std::string& name) override {
+    if (name.empty() || name.size() >= IFNAMSIZ) {
+      return MakeError(ErrorCode::kInvalidArgument, "bad interface name '" + name + "'");
+    }
+    // Any socket carries the ioctl to the device; a netlink one is what the unit's
+    // RestrictAddressFamilies allows (ethtool itself falls back to it).
+    const int fd = socket(AF_NETLINK, SOCK_RAW | SOCK_CLOEXEC, NETLINK_GENERIC);
+    if (fd < 0) return MakeError(ErrorCode::kIo, "socket: " + std::string(strerror(errno)), errno);
+    ethtool_drvinfo info{};
+    info.cmd = ETHTOOL_GDRVINFO;
+    ifreq request{};
+    std::memcpy(request.ifr_name, name.data(), name.size());
+    request.ifr_data = reinterpret_cast<char*>(&info);
+    const int result = ioctl(fd, SIOCETHTOOL, &request);
+    const int saved_errno = errno;
+    close(fd);
+    if (result < 0) {
+      return MakeError(ErrorCode::kIo,
+                       "ETHTOOL_GDRVINFO on " + name + ": " + std::string(strerror(saved_errno)),
+                       saved_errno);
+    }
+    return DriverInfo{
+        std::string(info.driver, strnlen(info.driver, sizeof info.driver)),
+        std::string(info.fw_version, strnlen(info.fw_version, sizeof info.fw_version))};
   }
 
  private:

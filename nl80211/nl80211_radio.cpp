@@ -158,7 +158,13 @@ void Nl80211Radio::SelectInterface(double now_s) {
     return;
   }
   iface_ = *chosen;
-  if (changed) bss_.clear();
+  if (changed) {
+    bss_.clear();
+    // Unreadable (a driver without ethtool support) leaves it empty: offsets are then not tied
+    // to a device.
+    auto info = factory_->ReadDriverInfo(iface_->name);
+    identity_ = info ? info->driver + " " + info->firmware : std::string();
+  }
   unavailable_reason_.clear();
   if (down_) {
     // Only a command that needs the interface up tells whether it is: scan to find out.
@@ -190,6 +196,11 @@ void Nl80211Radio::LoseDevice(const std::string& reason, bool down, double now_s
     range_active_ = true;
     FailBatch(RangeStatus::kFailed, reason, now_s);
   }
+}
+
+std::optional<std::string> Nl80211Radio::Identity() const {
+  if (!iface_) return std::nullopt;
+  return identity_;
 }
 
 core::RadioHealth Nl80211Radio::Health() const {

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "core/result.h"
@@ -26,6 +27,12 @@ class Channel {
   virtual core::Result<std::vector<NetlinkFrame>> Receive() = 0;
 };
 
+// What ETHTOOL_GDRVINFO says of an interface (cfg80211 answers it for every Wi-Fi netdev).
+struct DriverInfo {
+  std::string driver;    // "iwlwifi"
+  std::string firmware;  // "72.daa05125.0 ty-a0-gf-a0-72.uc", or "N/A"
+};
+
 enum class ChannelKind {
   kRequests,     // commands and dumps
   kEvents,       // joined to the "scan", "config" and "mlme" groups
@@ -36,6 +43,8 @@ class ChannelFactory {
  public:
   virtual ~ChannelFactory() = default;
   virtual core::Result<std::unique_ptr<Channel>> Open(ChannelKind kind) = 0;
+  // The driver and firmware of interface `name`.
+  virtual core::Result<DriverInfo> ReadDriverInfo(const std::string& name) = 0;
 };
 
 // libnl-backed sockets: non-blocking, NETLINK_EXT_ACK and NETLINK_CAP_ACK on, family and groups

@@ -10,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,8 @@ class FakeKernel {
   std::vector<Sent> sent;
   int opened = 0;
   int open_sessions = 0;
+  std::optional<DriverInfo> driver_info = DriverInfo{"fakewifi", "1.0"};  // nullopt: refused
+  int driver_info_reads = 0;
   std::map<int, FakeChannel*> channels;
 
   std::vector<Sent> SentCommands(uint8_t cmd) const {
@@ -202,6 +205,13 @@ class FakeFactory final : public ChannelFactory {
     kernel_->channels[id] = channel.get();
     if (kind == ChannelKind::kMeasurement) ++kernel_->open_sessions;
     return std::unique_ptr<Channel>(std::move(channel));
+  }
+  core::Result<DriverInfo> ReadDriverInfo(const std::string& name) override {
+    ++kernel_->driver_info_reads;
+    if (!kernel_->driver_info) {
+      return core::MakeError(core::ErrorCode::kIo, "ETHTOOL_GDRVINFO on " + name + ": refused");
+    }
+    return *kernel_->driver_info;
   }
 
  private:

@@ -493,6 +493,34 @@ TEST_F(Nl80211RadioTest, ARemovedInterfaceIsNoDeviceAndANewOneIsPickedUp) {
   EXPECT_EQ(radio_->Interface()->name, "wlan3");
 }
 
+// The identity learned offsets are kept under: the chosen interface's driver and firmware, read
+// once when it is chosen; unknown before, empty when the driver does not say.
+TEST_F(Nl80211RadioTest, TheIdentityIsTheChosenInterfacesDriverAndFirmware) {
+  SetUpKernel();
+  auto interfaces = kernel_.interfaces;
+  kernel_.interfaces.clear();
+  kernel_.driver_info = DriverInfo{"iwlwifi", "72.daa05125.0 ty-a0-gf-a0-72.uc"};
+  Make();
+  EXPECT_EQ(radio_->Identity(), std::nullopt);  // no interface yet
+  kernel_.interfaces = interfaces;
+  Events(now_ + 2.0);
+  ASSERT_EQ(radio_->Health().availability, core::RadioAvailability::kAvailable);
+  EXPECT_EQ(radio_->Identity(), "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc");
+  Scan();
+  EXPECT_EQ(kernel_.driver_info_reads, 1);  // not on every scan
+
+  kernel_.driver_info.reset();  // a driver that does not answer ETHTOOL_GDRVINFO
+  kernel_.interfaces = {interfaces[0],
+                        testing::InterfaceMessage(9, "wlan3", 2, "02:00:00:00:03:00")};
+  kernel_.Event(testing::InterfaceMessage(kIfindex, "wlan2", 2, "02:00:00:00:02:00",
+                                          NL80211_CMD_DEL_INTERFACE));
+  kernel_.Event(testing::InterfaceMessage(9, "wlan3", 2, "02:00:00:00:03:00"));
+  Events(now_ + 0.1);
+  ASSERT_EQ(radio_->Interface()->name, "wlan3");
+  EXPECT_EQ(radio_->Identity(), "");
+  EXPECT_EQ(kernel_.driver_info_reads, 2);
+}
+
 TEST_F(Nl80211RadioTest, AFailedDiscoveryKeepsTheReasonTheDeviceWasLostFor) {
   SetUpKernel();
   Make();
