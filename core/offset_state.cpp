@@ -102,13 +102,16 @@ Result<OffsetState> ParseState(const Json& document) {
                                    std::string(kFormat) + "\")");
   }
   RTTLOC_ASSIGN_OR_RETURN(int64_t version, top.RequiredInt("version"));
-  if (version != kOffsetStateVersion) {
+  if (version != 1 && version != kOffsetStateVersion) {
     return JsonError("version", "version " + std::to_string(version) +
-                                    " is not supported (this rttlocd reads version " +
+                                    " is not supported (this rttlocd reads versions 1 to " +
                                     std::to_string(kOffsetStateVersion) + ")");
   }
   OffsetState state;
   RTTLOC_ASSIGN_OR_RETURN(state.site_name, top.RequiredString("site"));
+  if (version >= 2) {
+    RTTLOC_ASSIGN_OR_RETURN(state.device, top.RequiredString("device"));
+  }
   RTTLOC_ASSIGN_OR_RETURN(int64_t written, top.RequiredInt("written_usec"));
   if (written < 0) return JsonError("written_usec", "want a time >= 0");
   state.written_usec = static_cast<uint64_t>(written);
@@ -155,6 +158,7 @@ std::string OffsetStateToJson(const OffsetState& state) {
   Json document = {{"format", std::string(kFormat)},
                    {"version", kOffsetStateVersion},
                    {"site", state.site_name},
+                   {"device", state.device},
                    {"written_usec", state.written_usec},
                    {"offsets", std::move(offsets)}};
   return document.dump(1) + "\n";

@@ -14,7 +14,8 @@
 
 namespace rttloc::core {
 
-inline constexpr int kOffsetStateVersion = 1;
+// Version 2 added `device`; version 1 files are still read (their device is unknown).
+inline constexpr int kOffsetStateVersion = 2;
 
 // Bounds a stored offset must keep: the calibrator's own search range for one-sided keys
 // (0..3000 m), a generous device offset for two-sided ones.
@@ -24,6 +25,7 @@ inline constexpr double kStoredMaxSdM = 1000.0;
 
 struct OffsetState {
   std::string site_name;      // offsets belong to one site (Site::name)
+  std::string device;         // and to one Wi-Fi device (DeviceRadio::Identity); empty: unknown
   uint64_t written_usec = 0;  // CLOCK_REALTIME when written
   std::vector<LearnedOffset> offsets;
 };
@@ -35,9 +37,9 @@ std::vector<LearnedOffset> PersistableOffsets(const std::vector<LearnedOffset>& 
 // One JSON object, newline-terminated; doubles round-trip exactly.
 std::string OffsetStateToJson(const OffsetState& state);
 
-// Strict: anything but a well-formed version-1 file is an error naming `source` and what is wrong
-// (empty, truncated, not JSON, wrong format or version, a bad or duplicated key, a number out of
-// range, an unknown key).
+// Strict: anything but a well-formed version-1 or -2 file is an error naming `source` and what is
+// wrong (empty, truncated, not JSON, wrong format or version, a bad or duplicated key, a number out
+// of range, an unknown key).
 Result<OffsetState> ParseOffsetState(std::string_view text, const std::string& source);
 
 }  // namespace rttloc::core

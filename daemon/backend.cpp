@@ -118,6 +118,12 @@ void Backend::MakeReplayRadio() {
   radio_ = std::make_unique<core::ReplayRadio>(std::move(round));
 }
 
+std::optional<std::string> Backend::DeviceIdentity() const {
+  if (device_) return device_->Identity();
+  if (!replay_) return std::string("rttloc sim");
+  return std::string();
+}
+
 void Backend::StartNextLoop() {
   if (!replay_) return;
   ++loop_index_;

@@ -253,6 +253,7 @@ int Daemon::Run() {
 void Daemon::Step() {
   const double host_now = NowS();
   wake_late_ms_ = (host_now - scheduled_wake_s_) * 1000.0;
+  RestorePendingOffsets();
   if (engine_) {
     Engine& e = *engine_;
     const double now_s = e.backend->ToBackend(host_now);
@@ -460,38 +461,67 @@ void Daemon::SyncIoWatches() {
 void Daemon::RestoreOffsets(const core::OffsetState* carried) {
   state_path_.clear();
   saved_offsets_.clear();
+  pending_offsets_.reset();
+  pending_note_.clear();
   next_save_s_ = NowS() + config_.daemon.save_interval_s;
   if (!engine_ || !config_.pipeline.self_calibration.enabled) return;
-  core::Pipeline& pipeline = *engine_->pipeline;
   state_path_ = OffsetStatePath(config_.daemon, std::getenv("STATE_DIRECTORY"));
   if (!state_path_.empty()) {
     const int64_t now_unix_s = static_cast<int64_t>(sd::ClockUsec(CLOCK_REALTIME) / 1'000'000);
-    const LoadedOffsets loaded = LoadOffsetState(state_path_, site_name_, now_unix_s);
+    LoadedOffsets loaded = LoadOffsetState(state_path_, site_name_, now_unix_s);
     if (!loaded.warning.empty()) Log(LogLevel::kWarning, "%s", loaded.warning.c_str());
-    if (!loaded.note.empty()) Log(LogLevel::kInfo, "%s", loaded.note.c_str());
-    pipeline.RestoreOffsets(loaded.offsets);
+    if (loaded.offsets.empty()) {
+      if (!loaded.note.empty()) Log(LogLevel::kInfo, "%s", loaded.note.c_str());
+    } else {
+      pending_offsets_ = core::OffsetState{site_name_, loaded.device, 0, std::move(loaded.offsets)};
+      pending_note_ = loaded.note;
+    }
   } else {
     Log(LogLevel::kInfo,
         "learned offsets are not kept across restarts (no [Calibration] StateFile= and no "
         "$STATE_DIRECTORY)");
-    if (carried && carried->site_name == site_name_) pipeline.RestoreOffsets(carried->offsets);
+    if (carried && carried->site_name == site_name_) pending_offsets_ = *carried;
   }
+  saved_offsets_ = OffsetsFingerprint();
+  RestorePendingOffsets();
+}
+
+void Daemon::RestorePendingOffsets() {
+  if (!pending_offsets_ || !engine_) return;
+  const std::optional<std::string> device = engine_->backend->DeviceIdentity();
+  if (!device) return;
+  const core::OffsetState offsets = std::move(*pending_offsets_);
+  pending_offsets_.reset();
+  // One-sided offsets depend on the initiator's driver and firmware too.
+  if (!offsets.device.empty() && !device->empty() && offsets.device != *device) {
+    const std::string from =
+        state_path_.empty() ? std::string("the previous configuration") : state_path_.string();
+    Log(LogLevel::kWarning,
+        "%s holds offsets learned with another Wi-Fi device ('%s'; this one is '%s'): ignored, "
+        "learning starts again (the next save replaces them)",
+        from.c_str(), offsets.device.c_str(), device->c_str());
+    return;
+  }
+  engine_->pipeline->RestoreOffsets(offsets.offsets);
+  if (!pending_note_.empty()) Log(LogLevel::kInfo, "%s", pending_note_.c_str());
   saved_offsets_ = OffsetsFingerprint();
 }
 
 std::string Daemon::OffsetsFingerprint() const {
   if (!engine_) return {};
   return core::OffsetStateToJson(
-      {site_name_, 0, core::PersistableOffsets(engine_->pipeline->Offsets())});
+      {site_name_, "", 0, core::PersistableOffsets(engine_->pipeline->Offsets())});
 }
 
 void Daemon::SaveOffsets() {
-  if (!engine_ || state_path_.empty()) return;
+  // Offsets still waiting for their device stay in the file: nothing was learned without it.
+  if (!engine_ || state_path_.empty() || pending_offsets_) return;
   const std::string now = OffsetsFingerprint();
   if (now == saved_offsets_) return;
   const std::vector<core::LearnedOffset> offsets = engine_->pipeline->Offsets();
   Result<void> saved =
-      SaveOffsetState(state_path_, site_name_, offsets, sd::ClockUsec(CLOCK_REALTIME));
+      SaveOffsetState(state_path_, site_name_, engine_->backend->DeviceIdentity().value_or(""),
+                      offsets, sd::ClockUsec(CLOCK_REALTIME));
   if (!saved) {
     if (!save_failing_) {
       Log(LogLevel::kWarning, "cannot save the learned offsets (trying again every %.0f s): %s",
@@ -533,7 +563,10 @@ Result<void> Daemon::Reload() {
   // What was learned so far goes to disk first: the new pipeline reads it back from there.
   SaveOffsets();
   std::optional<core::OffsetState> carried;
-  if (engine_) carried = core::OffsetState{site_name_, 0, engine_->pipeline->Offsets()};
+  if (engine_) {
+    carried = core::OffsetState{site_name_, engine_->backend->DeviceIdentity().value_or(""), 0,
+                                engine_->pipeline->Offsets()};
+  }
   // The same backend settings keep the running radio (a replay goes on where it was).
   const bool same_backend = engine_ && KeyOf(config->daemon) == KeyOf(config_.daemon);
   Result<std::unique_ptr<Engine>> engine =

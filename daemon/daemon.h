@@ -56,8 +56,10 @@ class Daemon {
   core::Result<std::unique_ptr<Engine>> StartEngine(const Config& config,
                                                     std::unique_ptr<Backend>* reuse);
   // Gives the running pipeline the learned offsets of the state file, or without one `carried`
-  // (the previous pipeline's, on a reload) when the site is the same; logs what it found.
+  // (the previous pipeline's, on a reload) when the site is the same; logs what it found. They
+  // wait for the backend to know its Wi-Fi device, and are ignored if another one learned them.
   void RestoreOffsets(const core::OffsetState* carried);
+  void RestorePendingOffsets();
   // Writes the learned offsets to the state file if they changed since it was read or written.
   void SaveOffsets();
   // The persistable offsets of the running pipeline, as compared between saves.
@@ -99,8 +101,12 @@ class Daemon {
   std::string last_status_;
   std::filesystem::path state_path_;  // learned offsets; empty: not persisted
   std::string saved_offsets_;         // OffsetsFingerprint() when last read or written
-  double next_save_s_ = 0.0;          // host clock
-  bool save_failing_ = false;         // one warning per run of failures
+  // Offsets read for a device not known yet (ranges come only once it is), and the line to log
+  // when they are restored.
+  std::optional<core::OffsetState> pending_offsets_;
+  std::string pending_note_;
+  double next_save_s_ = 0.0;   // host clock
+  bool save_failing_ = false;  // one warning per run of failures
   double last_error_log_s_ = -1e9;
   size_t suppressed_errors_ = 0;
 };

@@ -228,7 +228,7 @@ int Run(const EvaluateArgs& args) {
   if (!args.save_state.empty()) {
     const auto now_usec = std::chrono::duration_cast<std::chrono::microseconds>(
         std::chrono::system_clock::now().time_since_epoch());
-    const core::OffsetState state{site->name, static_cast<uint64_t>(now_usec.count()),
+    const core::OffsetState state{site->name, "", static_cast<uint64_t>(now_usec.count()),
                                   core::PersistableOffsets(last_offsets)};
     if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(state));
         !written) {

@@ -28,6 +28,7 @@ std::filesystem::path OffsetStatePath(const DaemonOptions& options, const char* 
 
 struct LoadedOffsets {
   std::vector<core::LearnedOffset> offsets;  // to restore; empty when there is nothing usable
+  std::string device;   // the Wi-Fi device they were learned with (empty: unknown)
   std::string warning;  // one sentence when the file was corrupt, unreadable or another site's
   std::string note;     // one sentence on what was read, for the info log
   std::filesystem::path set_aside;  // where a corrupt file went
@@ -39,8 +40,9 @@ struct LoadedOffsets {
 LoadedOffsets LoadOffsetState(const std::filesystem::path& path, const std::string& site_name,
                               int64_t now_unix_s);
 
-// Writes the offsets worth keeping (core::PersistableOffsets) for `site_name`.
+// Writes the offsets worth keeping (core::PersistableOffsets) for `site_name` and `device`.
 core::Result<void> SaveOffsetState(const std::filesystem::path& path, const std::string& site_name,
+                                   const std::string& device,
                                    const std::vector<core::LearnedOffset>& offsets,
                                    uint64_t now_realtime_usec);
 

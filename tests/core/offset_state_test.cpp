@@ -22,6 +22,7 @@ LearnedOffset Offset(const char* oui, SubBand band, RangingMode mode, double off
 OffsetState GoodState() {
   OffsetState state;
   state.site_name = "Box store";
+  state.device = "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc";
   state.written_usec = 1'765'000'000'123'456;
   state.offsets = {
       Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided, 2612.123456789012, 345,
@@ -40,6 +41,7 @@ TEST(OffsetStateTest, RoundTripsExactly) {
   auto parsed = ParseOffsetState(text, "offsets.json");
   ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
   EXPECT_EQ(parsed->site_name, state.site_name);
+  EXPECT_EQ(parsed->device, state.device);
   EXPECT_EQ(parsed->written_usec, state.written_usec);
   ASSERT_EQ(parsed->offsets.size(), state.offsets.size());
   for (size_t i = 0; i < state.offsets.size(); ++i) {
@@ -55,11 +57,13 @@ TEST(OffsetStateTest, RoundTripsExactly) {
   EXPECT_EQ(OffsetStateToJson(*parsed), text);
 }
 
-TEST(OffsetStateTest, WritesVersionOneWithFormatSiteAndTime) {
+TEST(OffsetStateTest, WritesVersionTwoWithFormatSiteDeviceAndTime) {
   const std::string text = OffsetStateToJson(GoodState());
   EXPECT_NE(text.find("\"format\": \"rttloc-offsets\""), std::string::npos) << text;
-  EXPECT_NE(text.find("\"version\": 1"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"version\": 2"), std::string::npos) << text;
   EXPECT_NE(text.find("\"site\": \"Box store\""), std::string::npos) << text;
+  EXPECT_NE(text.find("\"device\": \"iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc\""), std::string::npos)
+      << text;
   EXPECT_NE(text.find("\"written_usec\": 1765000000123456"), std::string::npos) << text;
   EXPECT_EQ(text.back(), '\n');
 }
@@ -128,9 +132,25 @@ TEST(OffsetStateTest, RejectsATornFileAtEveryLength) {
 TEST(OffsetStateTest, RejectsAnotherFormatOrVersion) {
   ExpectRejected(Edited("\"rttloc-offsets\"", "\"rttloc-site\""),
                  {"format", "not an offsets state file"});
-  ExpectRejected(Edited("\"version\": 1", "\"version\": 2"), {"version 2", "not supported"});
-  ExpectRejected(Edited("\"version\": 1", "\"version\": \"1\""), {"version", "integer"});
-  ExpectRejected(Edited("\"version\": 1,", ""), {"version", "missing"});
+  ExpectRejected(Edited("\"version\": 2", "\"version\": 3"), {"version 3", "not supported"});
+  ExpectRejected(Edited("\"version\": 2", "\"version\": 0"), {"version 0", "not supported"});
+  ExpectRejected(Edited("\"version\": 2", "\"version\": \"2\""), {"version", "integer"});
+  ExpectRejected(Edited("\"version\": 2,", ""), {"version", "missing"});
+}
+
+// Version 1 files, written before the device was recorded, are read with the device unknown; a
+// version 2 file must name it (empty when the backend could not tell), and version 1 must not.
+TEST(OffsetStateTest, ReadsVersionOneWithoutADevice) {
+  const std::string device = "\"device\": \"iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc\",";
+  std::string v1 = Edited("\"version\": 2", "\"version\": 1");
+  v1.replace(v1.find(device), device.size(), "");
+  auto parsed = ParseOffsetState(v1, "offsets.json");
+  ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
+  EXPECT_EQ(parsed->device, "");
+  EXPECT_EQ(parsed->offsets.size(), 3u);
+  ExpectRejected(Edited("\"version\": 2", "\"version\": 1"), {"device", "unknown"});
+  ExpectRejected(Edited(device, ""), {"device", "missing"});
+  ExpectRejected(Edited(device, "\"device\": 7,"), {"device"});
 }
 
 TEST(OffsetStateTest, RejectsBadKeys) {

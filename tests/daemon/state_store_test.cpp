@@ -117,7 +117,8 @@ TEST_F(StateStoreTest, AReadOnlyFolderIsAnError) {
 
 TEST_F(StateStoreTest, SavedOffsetsLoadBackForTheSameSite) {
   const fs::path path = dir_ / "offsets.json";
-  ASSERT_TRUE(SaveOffsetState(path, "Box store", Learned(), 1'765'000'000'000'000).has_value());
+  ASSERT_TRUE(SaveOffsetState(path, "Box store", "iwlwifi 72.0", Learned(), 1'765'000'000'000'000)
+                  .has_value());
   const LoadedOffsets loaded = LoadOffsetState(path, "Box store", 1'765'000'100);
   EXPECT_TRUE(loaded.warning.empty()) << loaded.warning;
   ASSERT_EQ(loaded.offsets.size(), 2u);  // not the site's own
@@ -125,6 +126,7 @@ TEST_F(StateStoreTest, SavedOffsetsLoadBackForTheSameSite) {
   EXPECT_EQ(loaded.offsets[0].n, 420u);
   EXPECT_EQ(loaded.offsets[1].offset_m, 455.0);
   EXPECT_TRUE(loaded.offsets[1].mismatch);
+  EXPECT_EQ(loaded.device, "iwlwifi 72.0");
   EXPECT_NE(loaded.note.find("restored 2 learned offsets"), std::string::npos) << loaded.note;
 }
 
@@ -136,7 +138,7 @@ TEST_F(StateStoreTest, AMissingFileIsAFirstRunWithoutWarning) {
 
 TEST_F(StateStoreTest, ATornFileIsSetAsideWithOneWarning) {
   const fs::path path = dir_ / "offsets.json";
-  ASSERT_TRUE(SaveOffsetState(path, "Box store", Learned(), 1).has_value());
+  ASSERT_TRUE(SaveOffsetState(path, "Box store", "", Learned(), 1).has_value());
   const std::string good = Read(path);
   const std::string torn = good.substr(0, good.size() / 2);
   ASSERT_TRUE(core::WriteFileText(path, torn).has_value());
@@ -153,7 +155,7 @@ TEST_F(StateStoreTest, ATornFileIsSetAsideWithOneWarning) {
 
 TEST_F(StateStoreTest, AnotherSitesOffsetsAreIgnoredWithAWarning) {
   const fs::path path = dir_ / "offsets.json";
-  ASSERT_TRUE(SaveOffsetState(path, "Hotel", Learned(), 1).has_value());
+  ASSERT_TRUE(SaveOffsetState(path, "Hotel", "", Learned(), 1).has_value());
   const LoadedOffsets loaded = LoadOffsetState(path, "Box store", 2);
   EXPECT_TRUE(loaded.offsets.empty());
   EXPECT_NE(loaded.warning.find("site 'Hotel'"), std::string::npos) << loaded.warning;

@@ -3,7 +3,7 @@
 learns them, saves them to its state file, and after kill -9 and a restart has them back at once
 (source "restored", the same values). A torn state file is set aside with one warning and the
 daemon runs on; a restored offset its first ranges contradict is learned again; another site's
-file is ignored; without a state directory nothing is written.
+file, or another Wi-Fi device's, is ignored; without a state directory nothing is written.
 With legacy APs (`SimFtmResponders=no`) the ranges are one-sided and their ~2600 m offsets are
 learned. `rttlocctl offsets` shows all of it through the public D-Bus API."""
 import glob
@@ -114,8 +114,9 @@ class OffsetsStateTest(unittest.TestCase):
 
         state = harness.read_json(self.state_file)
         self.assertEqual(state["format"], "rttloc-offsets")
-        self.assertEqual(state["version"], 1)
+        self.assertEqual(state["version"], 2)
         self.assertEqual(state["site"], self.site_name)
+        self.assertEqual(state["device"], "rttloc sim")
         self.assertGreater(state["written_usec"], 0)
         saved = {key(e): e for e in state["offsets"]}
         self.assertTrue(learned_keys <= set(saved), (learned_keys, saved))
@@ -268,8 +269,38 @@ class OffsetsStateTest(unittest.TestCase):
         rows = self.wait_for_learned_offsets(daemon, timeout=150)
         self.wait_for_state_file({key(r) for r in rows if r["source"] in LEARNED})
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
-        self.assertEqual(harness.read_json(self.state_file)["version"], 1)
+        self.assertEqual(harness.read_json(self.state_file)["version"], 2)
         self.assertEqual(harness.read_text(aside[0]), torn)
+
+    def test_offsets_of_another_wifi_device_are_ignored(self):
+        # One-sided offsets depend on the initiator's driver and firmware too: a file another
+        # device wrote (here a real NIC's, read by the simulator) is not restored, and is replaced
+        # by the next save. A version-1 file, which does not say, is restored (and checked).
+        entry = {"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided", "offset_m": 2610.0,
+                 "sd_m": 1.0, "n": 100, "source": "learned", "mismatch": False}
+        with open(self.state_file, "w") as f:
+            json.dump({"format": "rttloc-offsets", "version": 2, "site": self.site_name,
+                       "device": "iwlwifi 72.daa05125.0", "written_usec": 1,
+                       "offsets": [entry]}, f)
+        daemon = self.start(LEARN_SPEED)
+        log = daemon.read_log()
+        self.assertIn(f"{self.state_file} holds offsets learned with another Wi-Fi device "
+                      "('iwlwifi 72.daa05125.0'; this one is 'rttloc sim'): ignored", log)
+        self.assertNotIn("restored 1 learned offsets", log)
+        self.assertFalse(any(r["source"] == "restored" for r in offsets(self.bus)))
+        rows = self.wait_for_learned_offsets(daemon, timeout=150)
+        state = self.wait_for_state_file({key(r) for r in rows if r["source"] in LEARNED})
+        self.assertEqual(state["device"], "rttloc sim")
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+
+        with open(self.state_file, "w") as f:
+            json.dump({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
+                       "written_usec": 1, "offsets": [entry]}, f)
+        daemon = self.start(1)
+        self.assertIn(f"restored 1 learned offsets from {self.state_file}", daemon.read_log())
+        self.assertEqual([r["source"] for r in offsets(self.bus) if key(r) == key(entry)],
+                         ["restored"])
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
 
     def test_another_sites_offsets_are_ignored(self):
         other = {"format": "rttloc-offsets", "version": 1, "site": "Hotel", "written_usec": 1,

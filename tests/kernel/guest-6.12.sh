@@ -3,7 +3,7 @@
 # userspace medium: capabilities, scans through the medium, the kernel's extack text, ranging to a
 # position against the scenario's truth, a medium killed mid-measurement, and a radio that goes
 # away and comes back.
-echo "CHECKS 8"
+echo "CHECKS 9"
 . /etc/guest-lib.sh
 
 insmod /lib/modules/mac80211_hwsim.ko radios=4
@@ -58,6 +58,8 @@ fi
 name="6.12 ranging through the kernel gives a position within 2 m of the truth"
 if have_daemon; then
   name="$name (rttlocd over D-Bus: Device properties, GetPosition)"
+  mkdir -p /tmp/state
+  export STATE_DIRECTORY=/tmp/state  # as systemd's StateDirectory= would
   if start_daemon --record /tmp/session.replay.jsonl; then
     dev=/org/rttloc/Locator1/Device/$(cat /sys/class/net/$sta/ifindex)
     n=0
@@ -88,6 +90,15 @@ if have_daemon; then
       fail "$name" "squared error ${err:-none} m^2, Device: $caps"; sed 's/^/INFO   rttlocd: /' /tmp/rttlocd.log | tail -20
     fi
     stop_daemon
+    # The learned offsets are saved under the device they were learned with: ETHTOOL_GDRVINFO's
+    # driver and firmware, which cfg80211 answers for hwsim as for any Wi-Fi netdev.
+    device=$(grep '"device"' /tmp/state/offsets.json 2>/dev/null)
+    echo "INFO offsets.json: ${device:-no device line} ($(grep -c '"oui"' /tmp/state/offsets.json 2>/dev/null) offsets)"
+    if echo "$device" | grep -q '"device": "mac80211_hwsim '; then
+      pass "6.12 learned offsets are saved under the Wi-Fi device's driver and firmware"
+    else
+      fail "6.12 learned offsets are saved under the Wi-Fi device's driver and firmware" "see above"
+    fi
     # --record: the session as a replay (header, the scans with the four APs, successful ranges).
     rec=/tmp/session.replay.jsonl
     ranges=$(grep '"type":"range"' "$rec" 2>/dev/null | grep -c '"status":"success"')
@@ -103,9 +114,12 @@ if have_daemon; then
   else
     fail "$name" "rttlocd did not start"
     fail "6.12 rttlocd --record writes the session as a replay" "rttlocd did not start"
+    fail "6.12 learned offsets are saved under the Wi-Fi device's driver and firmware" "rttlocd did not start"
   fi
+  unset STATE_DIRECTORY
 else
   fail "6.12 rttlocd --record writes the session as a replay" "rttlocd was not built"
+  fail "6.12 learned offsets are saved under the Wi-Fi device's driver and firmware" "rttlocd was not built"
   rttloc-kprobe locate /etc/site.json 25 /tmp/medium1.log >/tmp/locate.txt 2>&1
   grep -E '^(compared|counters)' /tmp/locate.txt | sed 's/^/INFO /'
   if awk '/^compared/ { ok = ($2 >= 10 && $4 >= 0 && $4 < 2.0) } END { exit ok ? 0 : 1 }' /tmp/locate.txt; then
