@@ -121,7 +121,7 @@ class Pipeline {
   // Takes offsets learned by an earlier run (the daemon's state file).
   void RestoreOffsets(const std::vector<LearnedOffset>& offsets) { calibrator_.Restore(offsets); }
   // Restored offsets that their first ranges contradicted since the last call (to be logged).
-  std::vector<StaleRestore> TakeStaleRestores() { return calibrator_.TakeStaleRestores(); }
+  std::vector<StaleOffset> TakeStaleOffsets() { return calibrator_.TakeStaleOffsets(); }
   // The RSSI model's learned P0s (core/rssi_calibration.h).
   std::vector<LearnedP0> RssiP0s() const { return rssi_calibrator_.Learned(); }
   const PipelineOptions& options() const { return options_; }

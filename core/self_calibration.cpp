@@ -88,6 +88,8 @@ SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
     KeyState state;
     state.learned = {entry.key, entry.offset_m, 0, OffsetSource::kSite, false, 0.0};
     state.usable = true;
+    state.checking = options_.enabled && entry.key.mode == RangingMode::kOneSided;
+    state.from_site = true;
     keys_[entry.key] = std::move(state);
   }
 }
@@ -224,14 +226,14 @@ void SelfCalibrator::Initialise(KeyState& state) {
   state.since_refit = 0;
 }
 
-void SelfCalibrator::CheckRestored(KeyState& state) {
+void SelfCalibrator::CheckFirstRanges(KeyState& state) {
   const std::optional<InitialEstimate> estimate =
       EstimateInitial(state.learned.key.mode, state.first_ranges);
   if (!estimate) return;
   const size_t checked = state.first_ranges.size();
   state.first_ranges.clear();
-  // A restored offset stands unless a fresh start would reject it: more than twice that start's
-  // own uncertainty away, which a short start's ranges cannot otherwise resolve.
+  // An offset stands unless a fresh start would reject it: more than twice that start's own
+  // uncertainty away, which a short start's ranges cannot otherwise resolve.
   if (std::fabs(estimate->offset_m - state.learned.offset_m) <= 2.0 * estimate->sd_m) {
     state.floor_checked = true;
     state.checking = !estimate->from_fixes;
@@ -240,8 +242,10 @@ void SelfCalibrator::CheckRestored(KeyState& state) {
   }
   state.checking = false;
   state.first_ranges.shrink_to_fit();
-  stale_restores_.push_back(
-      {state.learned.key, state.learned.offset_m, estimate->offset_m, checked});
+  const bool kept = state.from_site && !options_.refine_site_offsets;
+  stale_offsets_.push_back({state.learned.key, state.learned.offset_m, estimate->offset_m, checked,
+                            state.from_site, kept});
+  if (kept) return;
   state.learned.offset_m = estimate->offset_m;
   state.learned.sd_m = estimate->sd_m;
   state.learned.n = checked;
@@ -347,7 +351,9 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       state.learned = PriorOffset(range.key);
       state.usable = range.key.mode == RangingMode::kTwoSided;
     }
-    if (state.learned.source == OffsetSource::kSite && !options_.refine_site_offsets) continue;
+    const bool site_kept =
+        state.learned.source == OffsetSource::kSite && !options_.refine_site_offsets;
+    if (site_kept && !state.checking) continue;
     double distance_m = -1.0;  // unknown
     if (confident) {
       const Eigen::Vector3d device(prior->position_m.x(), prior->position_m.y(), prior->z_m);
@@ -366,12 +372,12 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
     if (state.checking && (confident || !state.floor_checked)) {
       state.first_ranges.push_back(
           {range.measured_m, static_cast<float>(distance_m), static_cast<int32_t>(range.ap_index)});
-      if (state.first_ranges.size() >= options_.init_samples) CheckRestored(state);
+      if (state.first_ranges.size() >= options_.init_samples) CheckFirstRanges(state);
       while (state.first_ranges.size() > options_.floor_init_patience * options_.init_samples) {
         state.first_ranges.pop_front();
       }
     }
-    if (!confident) continue;
+    if (site_kept || !confident) continue;
     const Sample sample{range.measured_m, static_cast<float>(distance_m),
                         static_cast<int32_t>(range.ap_index)};
     state.samples.push_back(sample);
@@ -384,20 +390,21 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
   }
 }
 
-std::string StaleRestoreMessage(const StaleRestore& stale) {
+std::string StaleOffsetMessage(const StaleOffset& stale) {
   char numbers[160];
   std::snprintf(numbers, sizeof numbers,
-                " (%.1f m) is %.1f m from what its first %zu ranges say (%.1f m): learning it "
-                "again from there",
-                stale.restored_m, std::fabs(stale.initialised_m - stale.restored_m), stale.ranges,
-                stale.initialised_m);
-  return "the restored offset of " + stale.key.oui.ToString() + " " +
-         std::string(SubBandName(stale.key.band)) + " " +
-         std::string(RangingModeName(stale.key.mode)) + numbers;
+                " (%.1f m) is %.1f m from what its first %zu ranges say (%.1f m): ", stale.offset_m,
+                std::fabs(stale.estimate_m - stale.offset_m), stale.ranges, stale.estimate_m);
+  return std::string(stale.from_site ? "the site's offset of " : "the restored offset of ") +
+         stale.key.oui.ToString() + " " + std::string(SubBandName(stale.key.band)) + " " +
+         std::string(RangingModeName(stale.key.mode)) + numbers +
+         (stale.kept ? "kept, since [Calibration] RefineSiteOffsets=no: is the site file's offset "
+                       "out of date?"
+                     : "learning it again from there");
 }
 
-std::vector<StaleRestore> SelfCalibrator::TakeStaleRestores() {
-  return std::exchange(stale_restores_, {});
+std::vector<StaleOffset> SelfCalibrator::TakeStaleOffsets() {
+  return std::exchange(stale_offsets_, {});
 }
 
 std::vector<LearnedOffset> SelfCalibrator::Offsets() const {

@@ -86,16 +86,19 @@ struct LearnedOffset {
   double sd_m = 0.0;      // how uncertain it still is (0 for the site's)
 };
 
-// A restored offset that its first ranges contradicted, and what replaced it.
-struct StaleRestore {
+// A restored or site offset that its first ranges contradicted, and what they say instead.
+struct StaleOffset {
   OffsetKey key;
-  double restored_m = 0.0;  // as restored, or as refined since
-  double initialised_m = 0.0;
-  size_t ranges = 0;  // the ranges it was checked against
+  double offset_m = 0.0;    // as restored or given, or as refined since
+  double estimate_m = 0.0;  // from the first ranges
+  size_t ranges = 0;        // the ranges it was checked against
+  bool from_site = false;
+  bool kept = false;  // a site offset not refined ([Calibration] RefineSiteOffsets=no) stays
 };
 // "the restored offset of a0:b1:c2 2g4 one_sided (2720.4 m) is 150.0 m from what its first 60
-// ranges say (2570.4 m): learning it again from there"
-std::string StaleRestoreMessage(const StaleRestore& stale);
+// ranges say (2570.4 m): learning it again from there"; for a site offset kept, "... kept, since
+// [Calibration] RefineSiteOffsets=no: is the site file's offset out of date?"
+std::string StaleOffsetMessage(const StaleOffset& stale);
 
 // One successful range of an epoch, raw.
 struct ObservedRange {
@@ -143,8 +146,10 @@ class SelfCalibrator {
   // the estimate, forgetting the samples it stood for. A check made without fixes (from the
   // floor, 30 m of doubt) is repeated from fixes once the filter has them (10 m).
   void Restore(const std::vector<LearnedOffset>& offsets);
-  // The restored offsets found stale since the last call.
-  std::vector<StaleRestore> TakeStaleRestores();
+  // The site's one-sided offsets are checked the same way; one found stale is replaced only if
+  // the site's offsets are refined (`refine_site_offsets`), else kept and reported.
+  // The restored or site offsets found stale since the last call.
+  std::vector<StaleOffset> TakeStaleOffsets();
 
  private:
   struct Sample {
@@ -165,11 +170,12 @@ class SelfCalibrator {
     // A restored offset and how many samples it stands for (0: none restored).
     double restored_offset_m = 0.0;
     size_t restored_samples = 0;
-    // A restored offset being checked, and the first ranges (with distances when known) since.
+    // A restored or site offset being checked, and the first ranges (with distances when known).
     // A check from the floor alone can only find a gross error: one from fixes follows it, on
     // ranges with fixes only.
     bool checking = false;
     bool floor_checked = false;
+    bool from_site = false;  // the site gave it (it may have been refined since)
     std::deque<Sample> first_ranges;
   };
   struct InitialEstimate {
@@ -186,7 +192,7 @@ class SelfCalibrator {
   const ObservationModel& ModelFor(RangingMode mode) const;
   double Prior(const OffsetKey& key) const;
   void Initialise(KeyState& state);
-  void CheckRestored(KeyState& state);
+  void CheckFirstRanges(KeyState& state);
   void Refit(KeyState& state);
   // Adds `sign` times the sample's negative log-likelihood to table entries [first, last).
   void AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
@@ -207,7 +213,7 @@ class SelfCalibrator {
   std::vector<Eigen::Vector3d> ap_positions_m_;  // absolute
   std::map<OffsetKey, KeyState> keys_;
   std::map<std::pair<int, RangingMode>, std::vector<float>> mixtures_;
-  std::vector<StaleRestore> stale_restores_;
+  std::vector<StaleOffset> stale_offsets_;
 };
 
 }  // namespace rttloc::core

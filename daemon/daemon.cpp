@@ -276,8 +276,8 @@ void Daemon::Step() {
     for (size_t i = 0; i < step.fixes.size(); ++i) {
       Publish(step.fixes[i], i < step.update_ms.size() ? step.update_ms[i] : NAN);
     }
-    for (const core::StaleRestore& stale : e.pipeline->TakeStaleRestores()) {
-      Log(LogLevel::kWarning, "%s", core::StaleRestoreMessage(stale).c_str());
+    for (const core::StaleOffset& stale : e.pipeline->TakeStaleOffsets()) {
+      Log(LogLevel::kWarning, "%s", core::StaleOffsetMessage(stale).c_str());
     }
     if (!step.fixes.empty() && host_now >= next_housekeeping_s_ && !housekeeping_deferred_) {
       // Housekeeping can mean a hundred AP signals: let the fix's go out first (once: a fast

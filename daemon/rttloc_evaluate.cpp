@@ -156,9 +156,9 @@ int Run(const EvaluateArgs& args) {
     }
     (*session)->pipeline().RestoreOffsets(restored);
     (*session)->RunToEnd();
-    for (const core::StaleRestore& stale : (*session)->pipeline().TakeStaleRestores()) {
+    for (const core::StaleOffset& stale : (*session)->pipeline().TakeStaleOffsets()) {
       std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(),
-                   core::StaleRestoreMessage(stale).c_str());
+                   core::StaleOffsetMessage(stale).c_str());
     }
     for (const core::Error& error : (*session)->radio_errors()) {
       std::fprintf(stderr, "rttloc evaluate: %s: %s\n", path.c_str(), error.ToString().c_str());

@@ -217,6 +217,7 @@ TEST_F(SelfCalibrationTest, SiteOffsetsStayAndTwoSidedKeysStartAtZero) {
   site_.offsets.push_back({kMain, 2600.0});
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
   Feed(calibrator, 200, 2612.0, /*fixes=*/true);
+  EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());  // 12 m: within a fresh start's doubt
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2600.0);
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->sd_m, 0.0);
   EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kSite);
@@ -245,20 +246,22 @@ TEST_F(SelfCalibrationTest, AStaleRestoredOffsetIsFoundAndLearnedAgain) {
     SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
     calibrator.Restore({{kMain, 2762.0, 5000, OffsetSource::kLearned, false, 0.5}});
     Feed(calibrator, 7, 2612.0, fixes);  // 56 ranges: not checked yet
-    EXPECT_TRUE(calibrator.TakeStaleRestores().empty());
+    EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
     Feed(calibrator, 1, 2612.0, fixes, 0.0, 7);
-    const std::vector<StaleRestore> stale = calibrator.TakeStaleRestores();
+    const std::vector<StaleOffset> stale = calibrator.TakeStaleOffsets();
     ASSERT_EQ(stale.size(), 1u);
     EXPECT_EQ(stale[0].key, kMain);
-    EXPECT_NEAR(stale[0].restored_m, 2762.0, 0.5);  // its refits moved it a little
-    EXPECT_NEAR(stale[0].initialised_m, 2612.0, 10.0);
+    EXPECT_NEAR(stale[0].offset_m, 2762.0, 0.5);  // its refits moved it a little
+    EXPECT_NEAR(stale[0].estimate_m, 2612.0, 10.0);
+    EXPECT_FALSE(stale[0].from_site);
+    EXPECT_FALSE(stale[0].kept);
     EXPECT_EQ(stale[0].ranges, SelfCalibrationOptions{}.init_samples);
-    EXPECT_TRUE(calibrator.TakeStaleRestores().empty());  // taken once
+    EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());  // taken once
     EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kInitialised);
-    EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, stale[0].initialised_m);
+    EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, stale[0].estimate_m);
     Feed(calibrator, 250, 2612.0, /*fixes=*/true, 0.0, 8);
     EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
-    EXPECT_TRUE(calibrator.TakeStaleRestores().empty());  // checked once per restore
+    EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());  // checked once per restore
   }
 }
 
@@ -268,22 +271,53 @@ TEST_F(SelfCalibrationTest, ACheckFromTheFloorIsFollowedByOneFromFixes) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
   calibrator.Restore({{kMain, 2637.0, 5000, OffsetSource::kLearned, false, 0.5}});
   Feed(calibrator, 16, 2612.0, /*fixes=*/false);  // two floor checks' worth
-  EXPECT_TRUE(calibrator.TakeStaleRestores().empty());
+  EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2637.0);
   Feed(calibrator, 8, 2612.0, /*fixes=*/true, 0.0, 16);
-  const std::vector<StaleRestore> stale = calibrator.TakeStaleRestores();
+  const std::vector<StaleOffset> stale = calibrator.TakeStaleOffsets();
   ASSERT_EQ(stale.size(), 1u);
-  EXPECT_NEAR(stale[0].initialised_m, 2612.0, 3.0);
-  EXPECT_EQ(StaleRestoreMessage({kMain, 2637.0, 2612.04, 64}),
+  EXPECT_NEAR(stale[0].estimate_m, 2612.0, 3.0);
+  EXPECT_EQ(StaleOffsetMessage({kMain, 2637.0, 2612.04, 64}),
             "the restored offset of a0:00:00 5g-low one_sided (2637.0 m) is 25.0 m from what its "
             "first 64 ranges say (2612.0 m): learning it again from there");
+  EXPECT_EQ(StaleOffsetMessage({kMain, 2637.0, 2612.04, 64, true, true}),
+            "the site's offset of a0:00:00 5g-low one_sided (2637.0 m) is 25.0 m from what its "
+            "first 64 ranges say (2612.0 m): kept, since [Calibration] RefineSiteOffsets=no: is "
+            "the site file's offset out of date?");
+}
+
+// A site offset is a survey's: one its first ranges contradict is reported, and replaced only when
+// the site's offsets are refined.
+TEST_F(SelfCalibrationTest, AStaleSiteOffsetIsReportedAndReplacedOnlyWhenRefined) {
+  site_.offsets.push_back({kMain, 2762.0});
+  for (const bool refine : {false, true}) {
+    SCOPED_TRACE(refine ? "refined" : "kept");
+    SelfCalibrationOptions options;
+    options.refine_site_offsets = refine;
+    SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+    Feed(calibrator, 8, 2612.0, /*fixes=*/true);
+    const std::vector<StaleOffset> stale = calibrator.TakeStaleOffsets();
+    ASSERT_EQ(stale.size(), 1u);
+    EXPECT_TRUE(stale[0].from_site);
+    EXPECT_EQ(stale[0].kept, !refine);
+    EXPECT_NEAR(stale[0].estimate_m, 2612.0, 10.0);
+    Feed(calibrator, 100, 2612.0, /*fixes=*/true, 0.0, 8);
+    EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
+    if (refine) {
+      EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
+      EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);
+    } else {
+      EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2762.0);
+      EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kSite);
+    }
+  }
 }
 
 TEST_F(SelfCalibrationTest, ARestoredOffsetTheRangesBearOutIsKept) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
   calibrator.Restore({{kMain, 2620.0, 1000, OffsetSource::kLearned, false, 0.5}});  // 8 m off
   Feed(calibrator, 125, 2612.0, /*fixes=*/true);
-  EXPECT_TRUE(calibrator.TakeStaleRestores().empty());
+  EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2616.0, 0.6);  // half its samples' weight
   EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);
 }
