@@ -253,6 +253,7 @@ int Daemon::Run() {
 void Daemon::Step() {
   const double host_now = NowS();
   wake_late_ms_ = (host_now - scheduled_wake_s_) * 1000.0;
+  NoteDevice();
   RestorePendingOffsets();
   if (engine_) {
     Engine& e = *engine_;
@@ -484,6 +485,20 @@ void Daemon::RestoreOffsets(const core::OffsetState* carried) {
   }
   saved_offsets_ = OffsetsFingerprint();
   RestorePendingOffsets();
+}
+
+void Daemon::NoteDevice() {
+  if (!engine_ || !engine_->backend->device()) return;
+  const std::optional<std::string> device = engine_->backend->DeviceIdentity();
+  if (!device || device == logged_device_) return;
+  logged_device_ = device;
+  if (device->empty()) {
+    Log(LogLevel::kInfo,
+        "the Wi-Fi device's driver does not say its name and firmware (ETHTOOL_GDRVINFO): learned "
+        "offsets are not tied to a device");
+  } else {
+    Log(LogLevel::kInfo, "learned offsets are kept for Wi-Fi device '%s'", device->c_str());
+  }
 }
 
 void Daemon::RestorePendingOffsets() {

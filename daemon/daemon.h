@@ -60,6 +60,8 @@ class Daemon {
   // wait for the backend to know its Wi-Fi device, and are ignored if another one learned them.
   void RestoreOffsets(const core::OffsetState* carried);
   void RestorePendingOffsets();
+  // Logs the hardware backend's Wi-Fi device when it becomes known or changes.
+  void NoteDevice();
   // Writes the learned offsets to the state file if they changed since it was read or written.
   void SaveOffsets();
   // The persistable offsets of the running pipeline, as compared between saves.
@@ -105,6 +107,7 @@ class Daemon {
   // when they are restored.
   std::optional<core::OffsetState> pending_offsets_;
   std::string pending_note_;
+  std::optional<std::string> logged_device_;
   double next_save_s_ = 0.0;   // host clock
   bool save_failing_ = false;  // one warning per run of failures
   double last_error_log_s_ = -1e9;

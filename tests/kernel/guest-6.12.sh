@@ -94,7 +94,9 @@ if have_daemon; then
     # driver and firmware, which cfg80211 answers for hwsim as for any Wi-Fi netdev.
     device=$(grep '"device"' /tmp/state/offsets.json 2>/dev/null)
     echo "INFO offsets.json: ${device:-no device line} ($(grep -c '"oui"' /tmp/state/offsets.json 2>/dev/null) offsets)"
-    if echo "$device" | grep -q '"device": "mac80211_hwsim '; then
+    grep "Wi-Fi device" /tmp/rttlocd.log | sed 's/^/INFO   rttlocd: /'
+    if echo "$device" | grep -q '"device": "mac80211_hwsim ' &&
+       grep -q "learned offsets are kept for Wi-Fi device 'mac80211_hwsim " /tmp/rttlocd.log; then
       pass "6.12 learned offsets are saved under the Wi-Fi device's driver and firmware"
     else
       fail "6.12 learned offsets are saved under the Wi-Fi device's driver and firmware" "see above"
