@@ -213,15 +213,19 @@ void SelfCalibrator::Initialise(KeyState& state) {
   const std::optional<InitialEstimate> estimate =
       EstimateInitial(state.learned.key.mode, state.samples);
   if (!estimate) return;
-  state.learned.offset_m = estimate->offset_m;
-  state.learned.sd_m = estimate->sd_m;
-  state.learned.n = state.samples.size();
-  state.learned.source = OffsetSource::kInitialised;
-  state.learned.mismatch =
-      std::fabs(estimate->offset_m - Prior(state.learned.key)) > options_.mismatch_m;
+  Adopt(state, *estimate, state.samples.size());
   state.usable = true;
   // Learning starts afresh: the samples kept are those with a distance.
   std::erase_if(state.samples, [](const Sample& sample) { return sample.distance_m < 0.0; });
+}
+
+void SelfCalibrator::Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) const {
+  state.learned.offset_m = estimate.offset_m;
+  state.learned.sd_m = estimate.sd_m;
+  state.learned.n = ranges;
+  state.learned.source = OffsetSource::kInitialised;
+  state.learned.mismatch =
+      std::fabs(estimate.offset_m - Prior(state.learned.key)) > options_.mismatch_m;
   state.nll.clear();
   state.since_refit = 0;
 }
@@ -246,17 +250,10 @@ void SelfCalibrator::CheckFirstRanges(KeyState& state) {
   stale_offsets_.push_back({state.learned.key, state.learned.offset_m, estimate->offset_m, checked,
                             state.from_site, kept});
   if (kept) return;
-  state.learned.offset_m = estimate->offset_m;
-  state.learned.sd_m = estimate->sd_m;
-  state.learned.n = checked;
-  state.learned.source = OffsetSource::kInitialised;
-  state.learned.mismatch =
-      std::fabs(estimate->offset_m - Prior(state.learned.key)) > options_.mismatch_m;
+  Adopt(state, *estimate, checked);
   // The samples the restored offset stood for are of another offset: forget them. The window's
   // own samples stay, since a (range, distance) pair does not depend on the offset.
   state.restored_samples = 0;
-  state.nll.clear();
-  state.since_refit = 0;
 }
 
 double SelfCalibrator::RefitReachM() const { return std::max(10.0, 4.0 * options_.max_step_m); }

@@ -193,6 +193,9 @@ class SelfCalibrator {
   double Prior(const OffsetKey& key) const;
   void Initialise(KeyState& state);
   void CheckFirstRanges(KeyState& state);
+  // Makes `estimate`, from `ranges` ranges, the key's offset, as initialised; its table is rebuilt
+  // at the next refit.
+  void Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) const;
   void Refit(KeyState& state);
   // Adds `sign` times the sample's negative log-likelihood to table entries [first, last).
   void AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
