@@ -148,6 +148,7 @@ add_library(rttloc_daemon STATIC
   daemon/backend.cpp
   daemon/daemon.cpp
   daemon/georef.cpp
+  daemon/offset_book.cpp
   daemon/snapshot.cpp
   daemon/state_store.cpp
 )

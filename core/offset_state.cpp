@@ -1,8 +1,8 @@
 #include "core/offset_state.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
-#include <set>
 
 #include "core/json_reader.h"
 
@@ -94,6 +94,42 @@ Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path) {
   return offset;
 }
 
+// `reader`'s "offsets" array; `prefix` ("" or "devices[1].") names where it is.
+Result<std::vector<LearnedOffset>> ParseOffsets(JsonObjectReader& reader,
+                                                const std::string& prefix) {
+  RTTLOC_ASSIGN_OR_RETURN(const Json* array, reader.Required("offsets"));
+  if (!array->is_array()) return JsonError(prefix + "offsets", "want an array");
+  std::vector<LearnedOffset> offsets;
+  std::map<OffsetKey, size_t> first_index;
+  for (size_t i = 0; i < array->size(); ++i) {
+    const std::string path = prefix + "offsets[" + std::to_string(i) + "]";
+    RTTLOC_ASSIGN_OR_RETURN(LearnedOffset offset, ParseEntry((*array)[i], path));
+    auto [it, inserted] = first_index.emplace(offset.key, i);
+    if (!inserted) {
+      return JsonError(path, "duplicate of " + prefix + "offsets[" + std::to_string(it->second) +
+                                 "] (" + KeyText(offset.key) + ")");
+    }
+    offsets.push_back(offset);
+  }
+  return offsets;
+}
+
+Result<uint64_t> ParseWritten(JsonObjectReader& reader, const std::string& prefix) {
+  RTTLOC_ASSIGN_OR_RETURN(int64_t written, reader.RequiredInt("written_usec"));
+  if (written < 0) return JsonError(prefix + "written_usec", "want a time >= 0");
+  return static_cast<uint64_t>(written);
+}
+
+Result<DeviceOffsets> ParseDevice(const Json& value, const std::string& path) {
+  RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(value, path));
+  DeviceOffsets device;
+  RTTLOC_ASSIGN_OR_RETURN(device.device, reader.RequiredString("device"));
+  RTTLOC_ASSIGN_OR_RETURN(device.written_usec, ParseWritten(reader, path + "."));
+  RTTLOC_ASSIGN_OR_RETURN(device.offsets, ParseOffsets(reader, path + "."));
+  RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
+  return device;
+}
+
 Result<OffsetState> ParseState(const Json& document) {
   RTTLOC_ASSIGN_OR_RETURN(auto top, JsonObjectReader::From(document, ""));
   RTTLOC_ASSIGN_OR_RETURN(std::string format, top.RequiredString("format"));
@@ -102,31 +138,37 @@ Result<OffsetState> ParseState(const Json& document) {
                                    std::string(kFormat) + "\")");
   }
   RTTLOC_ASSIGN_OR_RETURN(int64_t version, top.RequiredInt("version"));
-  if (version != 1 && version != kOffsetStateVersion) {
+  if (version < 1 || version > kOffsetStateVersion) {
     return JsonError("version", "version " + std::to_string(version) +
                                     " is not supported (this rttlocd reads versions 1 to " +
                                     std::to_string(kOffsetStateVersion) + ")");
   }
   OffsetState state;
   RTTLOC_ASSIGN_OR_RETURN(state.site_name, top.RequiredString("site"));
-  if (version >= 2) {
-    RTTLOC_ASSIGN_OR_RETURN(state.device, top.RequiredString("device"));
-  }
-  RTTLOC_ASSIGN_OR_RETURN(int64_t written, top.RequiredInt("written_usec"));
-  if (written < 0) return JsonError("written_usec", "want a time >= 0");
-  state.written_usec = static_cast<uint64_t>(written);
-  RTTLOC_ASSIGN_OR_RETURN(const Json* array, top.Required("offsets"));
-  if (!array->is_array()) return JsonError("offsets", "want an array");
-  std::map<OffsetKey, size_t> first_index;
-  for (size_t i = 0; i < array->size(); ++i) {
-    const std::string path = "offsets[" + std::to_string(i) + "]";
-    RTTLOC_ASSIGN_OR_RETURN(LearnedOffset offset, ParseEntry((*array)[i], path));
-    auto [it, inserted] = first_index.emplace(offset.key, i);
-    if (!inserted) {
-      return JsonError(path, "duplicate of offsets[" + std::to_string(it->second) + "] (" +
-                                 KeyText(offset.key) + ")");
+  RTTLOC_ASSIGN_OR_RETURN(state.written_usec, ParseWritten(top, ""));
+  if (version < 3) {
+    // One device's offsets: version 2 names it, version 1 does not.
+    DeviceOffsets device;
+    if (version == 2) {
+      RTTLOC_ASSIGN_OR_RETURN(device.device, top.RequiredString("device"));
     }
-    state.offsets.push_back(offset);
+    device.written_usec = state.written_usec;
+    RTTLOC_ASSIGN_OR_RETURN(device.offsets, ParseOffsets(top, ""));
+    state.devices.push_back(std::move(device));
+  } else {
+    RTTLOC_ASSIGN_OR_RETURN(const Json* array, top.Required("devices"));
+    if (!array->is_array()) return JsonError("devices", "want an array");
+    std::map<std::string, size_t> first_index;
+    for (size_t i = 0; i < array->size(); ++i) {
+      const std::string path = "devices[" + std::to_string(i) + "]";
+      RTTLOC_ASSIGN_OR_RETURN(DeviceOffsets device, ParseDevice((*array)[i], path));
+      auto [it, inserted] = first_index.emplace(device.device, i);
+      if (!inserted) {
+        return JsonError(path + ".device", "duplicate of devices[" + std::to_string(it->second) +
+                                               "] ('" + device.device + "')");
+      }
+      state.devices.push_back(std::move(device));
+    }
   }
   RTTLOC_RETURN_IF_ERROR(top.CheckNoUnknownKeys());
   return state;
@@ -143,24 +185,60 @@ std::vector<LearnedOffset> PersistableOffsets(const std::vector<LearnedOffset>& 
   return out;
 }
 
+const DeviceOffsets* FindDeviceOffsets(const OffsetState& state, const std::string& device) {
+  const DeviceOffsets* unknown = nullptr;
+  const DeviceOffsets* latest = nullptr;
+  for (const DeviceOffsets& entry : state.devices) {
+    if (entry.device == device) return &entry;
+    if (entry.device.empty()) unknown = &entry;
+    if (latest == nullptr || entry.written_usec > latest->written_usec) latest = &entry;
+  }
+  return device.empty() ? latest : unknown;
+}
+
+DeviceOffsets* FindDeviceOffsets(OffsetState& state, const std::string& device) {
+  return const_cast<DeviceOffsets*>(
+      FindDeviceOffsets(static_cast<const OffsetState&>(state), device));
+}
+
+void PutDeviceOffsets(OffsetState& state, const std::string& device, uint64_t written_usec,
+                      const std::vector<LearnedOffset>& offsets) {
+  auto it = std::find_if(state.devices.begin(), state.devices.end(),
+                         [&](const DeviceOffsets& entry) { return entry.device == device; });
+  if (it == state.devices.end()) it = state.devices.insert(state.devices.end(), {device, 0, {}});
+  it->written_usec = written_usec;
+  it->offsets = PersistableOffsets(offsets);
+  while (state.devices.size() > kMaxStoredDevices) {
+    state.devices.erase(std::min_element(state.devices.begin(), state.devices.end(),
+                                         [](const DeviceOffsets& a, const DeviceOffsets& b) {
+                                           return a.written_usec < b.written_usec;
+                                         }));
+  }
+}
+
 std::string OffsetStateToJson(const OffsetState& state) {
-  Json offsets = Json::array();
-  for (const LearnedOffset& offset : state.offsets) {
-    offsets.push_back({{"oui", offset.key.oui.ToString()},
-                       {"band", std::string(SubBandName(offset.key.band))},
-                       {"mode", std::string(RangingModeName(offset.key.mode))},
-                       {"offset_m", offset.offset_m},
-                       {"sd_m", offset.sd_m},
-                       {"n", static_cast<uint64_t>(offset.n)},
-                       {"source", std::string(OffsetSourceName(offset.source))},
-                       {"mismatch", offset.mismatch}});
+  Json devices = Json::array();
+  for (const DeviceOffsets& device : state.devices) {
+    Json offsets = Json::array();
+    for (const LearnedOffset& offset : device.offsets) {
+      offsets.push_back({{"oui", offset.key.oui.ToString()},
+                         {"band", std::string(SubBandName(offset.key.band))},
+                         {"mode", std::string(RangingModeName(offset.key.mode))},
+                         {"offset_m", offset.offset_m},
+                         {"sd_m", offset.sd_m},
+                         {"n", static_cast<uint64_t>(offset.n)},
+                         {"source", std::string(OffsetSourceName(offset.source))},
+                         {"mismatch", offset.mismatch}});
+    }
+    devices.push_back({{"device", device.device},
+                       {"written_usec", device.written_usec},
+                       {"offsets", std::move(offsets)}});
   }
   Json document = {{"format", std::string(kFormat)},
                    {"version", kOffsetStateVersion},
                    {"site", state.site_name},
-                   {"device", state.device},
                    {"written_usec", state.written_usec},
-                   {"offsets", std::move(offsets)}};
+                   {"devices", std::move(devices)}};
   return document.dump(1) + "\n";
 }
 

@@ -14,8 +14,11 @@
 
 namespace rttloc::core {
 
-// Version 2 added `device`; version 1 files are still read (their device is unknown).
-inline constexpr int kOffsetStateVersion = 2;
+// Version 3 keeps offsets per Wi-Fi device; version 2 held one device's, version 1 one unknown
+// device's. Both are still read, as a file of one device.
+inline constexpr int kOffsetStateVersion = 3;
+// The devices a file remembers; the least recently written goes first.
+inline constexpr size_t kMaxStoredDevices = 8;
 
 // Bounds a stored offset must keep: the calibrator's own search range for one-sided keys
 // (0..3000 m), a generous device offset for two-sided ones.
@@ -23,12 +26,29 @@ inline constexpr double kStoredOneSidedMinM = 0.0, kStoredOneSidedMaxM = 3000.0;
 inline constexpr double kStoredTwoSidedMaxAbsM = 100.0;
 inline constexpr double kStoredMaxSdM = 1000.0;
 
-struct OffsetState {
-  std::string site_name;      // offsets belong to one site (Site::name)
-  std::string device;         // and to one Wi-Fi device (DeviceRadio::Identity); empty: unknown
-  uint64_t written_usec = 0;  // CLOCK_REALTIME when written
+// One-sided offsets depend on the initiator's timing as well as the AP's: each Wi-Fi device
+// (DeviceRadio::Identity; empty: unknown, as for a replay) has its own.
+struct DeviceOffsets {
+  std::string device;
+  uint64_t written_usec = 0;  // CLOCK_REALTIME when this device's offsets were last written
   std::vector<LearnedOffset> offsets;
 };
+
+struct OffsetState {
+  std::string site_name;               // offsets belong to one site (Site::name)
+  uint64_t written_usec = 0;           // CLOCK_REALTIME when written
+  std::vector<DeviceOffsets> devices;  // at most one entry per device
+};
+
+// The offsets to start `device` from: its own; else, for a known device, an unknown one's (a
+// version-1 file, a replay's); for an unknown device, the most recently written. Null: none.
+const DeviceOffsets* FindDeviceOffsets(const OffsetState& state, const std::string& device);
+DeviceOffsets* FindDeviceOffsets(OffsetState& state, const std::string& device);
+
+// Makes `offsets`' persistable ones `device`'s, written at `written_usec` (replacing its entry),
+// and forgets the least recently written devices beyond kMaxStoredDevices.
+void PutDeviceOffsets(OffsetState& state, const std::string& device, uint64_t written_usec,
+                      const std::vector<LearnedOffset>& offsets);
 
 // What is worth keeping of a pipeline's offsets: the ones learned here (initialised, learned or
 // restored), not the site's nor a bare prior.
@@ -37,9 +57,9 @@ std::vector<LearnedOffset> PersistableOffsets(const std::vector<LearnedOffset>& 
 // One JSON object, newline-terminated; doubles round-trip exactly.
 std::string OffsetStateToJson(const OffsetState& state);
 
-// Strict: anything but a well-formed version-1 or -2 file is an error naming `source` and what is
-// wrong (empty, truncated, not JSON, wrong format or version, a bad or duplicated key, a number out
-// of range, an unknown key).
+// Strict: anything but a well-formed version-1, -2 or -3 file is an error naming `source` and what
+// is wrong (empty, truncated, not JSON, wrong format or version, a bad or duplicated key or device,
+// a number out of range, an unknown key).
 Result<OffsetState> ParseOffsetState(std::string_view text, const std::string& source);
 
 }  // namespace rttloc::core

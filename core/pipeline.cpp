@@ -112,6 +112,11 @@ Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map
       options.method == PositionMethod::kLs ? RobustLoss::kNone : RobustLoss::kHuber);
 }
 
+void Pipeline::ForgetLearned() {
+  calibrator_ = SelfCalibrator(site_, map_, options_.self_calibration, one_sided_, two_sided_);
+  rssi_calibrator_ = RssiCalibrator(site_, map_, rssi_model_, options_.rssi.calibration);
+}
+
 std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
   aps_.OnScan(event);
   // One level per (AP, band family): the mean of its fresh BSSIDs' (one radio, one channel).

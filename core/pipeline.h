@@ -120,6 +120,9 @@ class Pipeline {
   std::vector<LearnedOffset> Offsets() const { return calibrator_.Offsets(); }
   // Takes offsets learned by an earlier run (the daemon's state file).
   void RestoreOffsets(const std::vector<LearnedOffset>& offsets) { calibrator_.Restore(offsets); }
+  // Forgets what the ranges and levels of one Wi-Fi device taught: learned offsets and the RSSI
+  // model's learned P0s go back to the site's and the priors (the device changed under it).
+  void ForgetLearned();
   // Restored offsets that their first ranges contradicted since the last call (to be logged).
   std::vector<StaleOffset> TakeStaleOffsets() { return calibrator_.TakeStaleOffsets(); }
   // The RSSI model's learned P0s (core/rssi_calibration.h).

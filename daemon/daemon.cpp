@@ -254,7 +254,7 @@ void Daemon::Step() {
   const double host_now = NowS();
   wake_late_ms_ = (host_now - scheduled_wake_s_) * 1000.0;
   NoteDevice();
-  RestorePendingOffsets();
+  SyncOffsets();
   if (engine_) {
     Engine& e = *engine_;
     const double now_s = e.backend->ToBackend(host_now);
@@ -462,8 +462,7 @@ void Daemon::SyncIoWatches() {
 void Daemon::RestoreOffsets(const core::OffsetState* carried) {
   state_path_.clear();
   saved_offsets_.clear();
-  pending_offsets_.reset();
-  pending_note_.clear();
+  offsets_ = OffsetBook();
   next_save_s_ = NowS() + config_.daemon.save_interval_s;
   if (!engine_ || !config_.pipeline.self_calibration.enabled) return;
   state_path_ = OffsetStatePath(config_.daemon, std::getenv("STATE_DIRECTORY"));
@@ -471,20 +470,18 @@ void Daemon::RestoreOffsets(const core::OffsetState* carried) {
     const int64_t now_unix_s = static_cast<int64_t>(sd::ClockUsec(CLOCK_REALTIME) / 1'000'000);
     LoadedOffsets loaded = LoadOffsetState(state_path_, site_name_, now_unix_s);
     if (!loaded.warning.empty()) Log(LogLevel::kWarning, "%s", loaded.warning.c_str());
-    if (loaded.offsets.empty()) {
-      if (!loaded.note.empty()) Log(LogLevel::kInfo, "%s", loaded.note.c_str());
-    } else {
-      pending_offsets_ = core::OffsetState{site_name_, loaded.device, 0, std::move(loaded.offsets)};
-      pending_note_ = loaded.note;
-    }
+    if (!loaded.note.empty()) Log(LogLevel::kInfo, "%s", loaded.note.c_str());
+    offsets_ = OffsetBook(std::move(loaded.state), state_path_.string());
   } else {
     Log(LogLevel::kInfo,
         "learned offsets are not kept across restarts (no [Calibration] StateFile= and no "
         "$STATE_DIRECTORY)");
-    if (carried && carried->site_name == site_name_) pending_offsets_ = *carried;
+    if (carried && carried->site_name == site_name_) {
+      offsets_ = OffsetBook(*carried, "the previous configuration");
+    }
   }
   saved_offsets_ = OffsetsFingerprint();
-  RestorePendingOffsets();
+  SyncOffsets();
 }
 
 void Daemon::NoteDevice() {
@@ -501,42 +498,34 @@ void Daemon::NoteDevice() {
   }
 }
 
-void Daemon::RestorePendingOffsets() {
-  if (!pending_offsets_ || !engine_) return;
-  const std::optional<std::string> device = engine_->backend->DeviceIdentity();
-  if (!device) return;
-  const core::OffsetState offsets = std::move(*pending_offsets_);
-  pending_offsets_.reset();
-  // One-sided offsets depend on the initiator's driver and firmware too.
-  if (!offsets.device.empty() && !device->empty() && offsets.device != *device) {
-    const std::string from =
-        state_path_.empty() ? std::string("the previous configuration") : state_path_.string();
-    Log(LogLevel::kWarning,
-        "%s holds offsets learned with another Wi-Fi device ('%s'; this one is '%s'): ignored, "
-        "learning starts again (the next save replaces them)",
-        from.c_str(), offsets.device.c_str(), device->c_str());
-    return;
+void Daemon::SyncOffsets() {
+  if (!engine_ || !config_.pipeline.self_calibration.enabled) return;
+  const bool known = offsets_.device().has_value();
+  const OffsetBook::Change change = offsets_.Sync(
+      engine_->backend->DeviceIdentity(), *engine_->pipeline, sd::ClockUsec(CLOCK_REALTIME));
+  for (const std::string& line : change.warnings) Log(LogLevel::kWarning, "%s", line.c_str());
+  for (const std::string& line : change.infos) Log(LogLevel::kInfo, "%s", line.c_str());
+  if (change.stored_changed) {
+    // The former device's offsets go to disk now, before anything can be lost.
+    SaveOffsets(/*force=*/true);
+  } else if (!known && offsets_.device()) {
+    saved_offsets_ = OffsetsFingerprint();
   }
-  engine_->pipeline->RestoreOffsets(offsets.offsets);
-  if (!pending_note_.empty()) Log(LogLevel::kInfo, "%s", pending_note_.c_str());
-  saved_offsets_ = OffsetsFingerprint();
 }
 
 std::string Daemon::OffsetsFingerprint() const {
   if (!engine_) return {};
   return core::OffsetStateToJson(
-      {site_name_, "", 0, core::PersistableOffsets(engine_->pipeline->Offsets())});
+      {site_name_, 0, {{"", 0, core::PersistableOffsets(engine_->pipeline->Offsets())}}});
 }
 
-void Daemon::SaveOffsets() {
-  // Offsets still waiting for their device stay in the file: nothing was learned without it.
-  if (!engine_ || state_path_.empty() || pending_offsets_) return;
+void Daemon::SaveOffsets(bool force) {
+  // Before the device is known nothing was learned, and the file stays as it is.
+  if (!engine_ || state_path_.empty() || !offsets_.device()) return;
   const std::string now = OffsetsFingerprint();
-  if (now == saved_offsets_) return;
-  const std::vector<core::LearnedOffset> offsets = engine_->pipeline->Offsets();
-  Result<void> saved =
-      SaveOffsetState(state_path_, site_name_, engine_->backend->DeviceIdentity().value_or(""),
-                      offsets, sd::ClockUsec(CLOCK_REALTIME));
+  if (!force && now == saved_offsets_) return;
+  Result<void> saved = SaveOffsetState(
+      state_path_, offsets_.ToSave(*engine_->pipeline, sd::ClockUsec(CLOCK_REALTIME)));
   if (!saved) {
     if (!save_failing_) {
       Log(LogLevel::kWarning, "cannot save the learned offsets (trying again every %.0f s): %s",
@@ -548,8 +537,8 @@ void Daemon::SaveOffsets() {
   if (save_failing_) Log(LogLevel::kInfo, "saved the learned offsets to %s", state_path_.c_str());
   save_failing_ = false;
   saved_offsets_ = now;
-  Log(LogLevel::kDebug, "saved %zu learned offsets to %s", core::PersistableOffsets(offsets).size(),
-      state_path_.c_str());
+  Log(LogLevel::kDebug, "saved %zu learned offsets to %s",
+      core::PersistableOffsets(engine_->pipeline->Offsets()).size(), state_path_.c_str());
 }
 
 Result<sd::PosteriorGrid> Daemon::Posterior(uint32_t max_cells) const {
@@ -579,8 +568,7 @@ Result<void> Daemon::Reload() {
   SaveOffsets();
   std::optional<core::OffsetState> carried;
   if (engine_) {
-    carried = core::OffsetState{site_name_, engine_->backend->DeviceIdentity().value_or(""), 0,
-                                engine_->pipeline->Offsets()};
+    carried = offsets_.ToSave(*engine_->pipeline, sd::ClockUsec(CLOCK_REALTIME));
   }
   // The same backend settings keep the running radio (a replay goes on where it was).
   const bool same_backend = engine_ && KeyOf(config->daemon) == KeyOf(config_.daemon);

@@ -20,6 +20,7 @@
 #include "core/result.h"
 #include "daemon/backend.h"
 #include "daemon/config.h"
+#include "daemon/offset_book.h"
 #include "systemd/event_loop.h"
 #include "systemd/locator_service.h"
 
@@ -55,15 +56,18 @@ class Daemon {
   // A pipeline on `config`'s site and a backend: a new one, or `*reuse` (taken only on success).
   core::Result<std::unique_ptr<Engine>> StartEngine(const Config& config,
                                                     std::unique_ptr<Backend>* reuse);
-  // Gives the running pipeline the learned offsets of the state file, or without one `carried`
-  // (the previous pipeline's, on a reload) when the site is the same; logs what it found. They
-  // wait for the backend to know its Wi-Fi device, and are ignored if another one learned them.
+  // Reads the learned offsets of the state file, or without one takes `carried` (the previous
+  // pipeline's, on a reload) when the site is the same; logs what it found. The running pipeline
+  // gets those of its Wi-Fi device once the backend knows it (SyncOffsets).
   void RestoreOffsets(const core::OffsetState* carried);
-  void RestorePendingOffsets();
+  // Gives the pipeline its device's offsets once the device is known, and when it changes keeps
+  // the former's and saves them (daemon/offset_book.h).
+  void SyncOffsets();
   // Logs the hardware backend's Wi-Fi device when it becomes known or changes.
   void NoteDevice();
-  // Writes the learned offsets to the state file if they changed since it was read or written.
-  void SaveOffsets();
+  // Writes the learned offsets to the state file if they changed since it was read or written, or
+  // (`force`) in any case.
+  void SaveOffsets(bool force = false);
   // The persistable offsets of the running pipeline, as compared between saves.
   std::string OffsetsFingerprint() const;
   // No radio here (`why`): no engine, the configured site's name kept for SiteName.
@@ -103,10 +107,7 @@ class Daemon {
   std::string last_status_;
   std::filesystem::path state_path_;  // learned offsets; empty: not persisted
   std::string saved_offsets_;         // OffsetsFingerprint() when last read or written
-  // Offsets read for a device not known yet (ranges come only once it is), and the line to log
-  // when they are restored.
-  std::optional<core::OffsetState> pending_offsets_;
-  std::string pending_note_;
+  OffsetBook offsets_;  // every device's learned offsets; which one the pipeline holds
   std::optional<std::string> logged_device_;
   double next_save_s_ = 0.0;   // host clock
   bool save_failing_ = false;  // one warning per run of failures

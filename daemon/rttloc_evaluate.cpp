@@ -106,7 +106,10 @@ int Run(const EvaluateArgs& args) {
                    args.state.c_str(), state->site_name.c_str(), site->name.c_str());
       return 1;
     }
-    restored = std::move(state->offsets);
+    // A replay does not say which Wi-Fi device it was: the latest device's offsets.
+    if (const core::DeviceOffsets* device = core::FindDeviceOffsets(*state, "")) {
+      restored = device->offsets;
+    }
   }
   std::ofstream trace;
   if (!args.trace.empty()) {
@@ -228,8 +231,8 @@ int Run(const EvaluateArgs& args) {
   if (!args.save_state.empty()) {
     const auto now_usec = std::chrono::duration_cast<std::chrono::microseconds>(
         std::chrono::system_clock::now().time_since_epoch());
-    const core::OffsetState state{site->name, "", static_cast<uint64_t>(now_usec.count()),
-                                  core::PersistableOffsets(last_offsets)};
+    core::OffsetState state{site->name, static_cast<uint64_t>(now_usec.count()), {}};
+    core::PutDeviceOffsets(state, "", state.written_usec, last_offsets);
     if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(state));
         !written) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", written.error().ToString().c_str());

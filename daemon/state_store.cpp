@@ -134,22 +134,11 @@ LoadedOffsets LoadOffsetState(const std::filesystem::path& path, const std::stri
                      "', not on '" + site_name + "': ignored (the next save replaces them)";
     return loaded;
   }
-  loaded.offsets = std::move(state->offsets);
-  loaded.device = std::move(state->device);
-  loaded.note = "restored " + std::to_string(loaded.offsets.size()) + " learned offsets from " +
-                path.string();
+  loaded.state = std::move(*state);
   return loaded;
 }
 
-Result<void> SaveOffsetState(const std::filesystem::path& path, const std::string& site_name,
-                             const std::string& device,
-                             const std::vector<core::LearnedOffset>& offsets,
-                             uint64_t now_realtime_usec) {
-  core::OffsetState state;
-  state.site_name = site_name;
-  state.device = device;
-  state.written_usec = now_realtime_usec;
-  state.offsets = core::PersistableOffsets(offsets);
+Result<void> SaveOffsetState(const std::filesystem::path& path, const core::OffsetState& state) {
   return WriteFileAtomically(path, core::OffsetStateToJson(state));
 }
 

@@ -8,10 +8,9 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
-#include <vector>
 
+#include "core/offset_state.h"
 #include "core/result.h"
-#include "core/self_calibration.h"
 #include "daemon/config.h"
 
 namespace rttloc::daemon {
@@ -27,10 +26,9 @@ core::Result<void> WriteFileAtomically(const std::filesystem::path& path, std::s
 std::filesystem::path OffsetStatePath(const DaemonOptions& options, const char* state_directory);
 
 struct LoadedOffsets {
-  std::vector<core::LearnedOffset> offsets;  // to restore; empty when there is nothing usable
-  std::string device;   // the Wi-Fi device they were learned with (empty: unknown)
-  std::string warning;  // one sentence when the file was corrupt, unreadable or another site's
-  std::string note;     // one sentence on what was read, for the info log
+  core::OffsetState state;  // every device's offsets (none when there is nothing usable)
+  std::string warning;      // one sentence when the file was corrupt, unreadable or another site's
+  std::string note;         // one sentence when there is no file yet, for the info log
   std::filesystem::path set_aside;  // where a corrupt file went
 };
 
@@ -40,11 +38,9 @@ struct LoadedOffsets {
 LoadedOffsets LoadOffsetState(const std::filesystem::path& path, const std::string& site_name,
                               int64_t now_unix_s);
 
-// Writes the offsets worth keeping (core::PersistableOffsets) for `site_name` and `device`.
-core::Result<void> SaveOffsetState(const std::filesystem::path& path, const std::string& site_name,
-                                   const std::string& device,
-                                   const std::vector<core::LearnedOffset>& offsets,
-                                   uint64_t now_realtime_usec);
+// Writes `state` (core/offset_state.h) atomically.
+core::Result<void> SaveOffsetState(const std::filesystem::path& path,
+                                   const core::OffsetState& state);
 
 }  // namespace rttloc::daemon
 

@@ -78,6 +78,7 @@ rttloc_test(notify_test systemd/notify_test.cpp LIBS rttloc::systemd)
 # daemon/: rttlocd's wiring below the bus (backends, published values, georeferencing).
 rttloc_test(backend_test daemon/backend_test.cpp LIBS rttloc_daemon)
 rttloc_test(georef_test daemon/georef_test.cpp LIBS rttloc_daemon)
+rttloc_test(offset_book_test daemon/offset_book_test.cpp LIBS rttloc_daemon)
 rttloc_test(snapshot_test daemon/snapshot_test.cpp LIBS rttloc_daemon)
 rttloc_test(state_store_test daemon/state_store_test.cpp LIBS rttloc_daemon)
 

@@ -19,20 +19,41 @@ LearnedOffset Offset(const char* oui, SubBand band, RangingMode mode, double off
   return offset;
 }
 
+constexpr const char* kIntel = "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc";
+constexpr const char* kQualcomm = "ath11k_pci WLAN.HSP.1.1-03125-QCAHSPSWPL_V1_V2_SILICONZ_LITE-3";
+
 OffsetState GoodState() {
   OffsetState state;
   state.site_name = "Box store";
-  state.device = "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc";
   state.written_usec = 1'765'000'000'123'456;
-  state.offsets = {
-      Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided, 2612.123456789012, 345,
-             OffsetSource::kLearned, false, 1.25),
-      Offset("a0:b1:c2", SubBand::k2g4, RangingMode::kOneSided, 451.5, 60,
-             OffsetSource::kInitialised, true, 30.0),
-      Offset("00:11:22", SubBand::k5gDfs, RangingMode::kTwoSided, -0.73, 12,
-             OffsetSource::kRestored, false, 0.5),
-  };
+  state.devices.push_back({kIntel,
+                           1'765'000'000'123'456,
+                           {
+                               Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided,
+                                      2612.123456789012, 345, OffsetSource::kLearned, false, 1.25),
+                               Offset("a0:b1:c2", SubBand::k2g4, RangingMode::kOneSided, 451.5, 60,
+                                      OffsetSource::kInitialised, true, 30.0),
+                               Offset("00:11:22", SubBand::k5gDfs, RangingMode::kTwoSided, -0.73,
+                                      12, OffsetSource::kRestored, false, 0.5),
+                           }});
+  state.devices.push_back({kQualcomm,
+                           1'764'000'000'000'000,
+                           {Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided, 2491.5,
+                                   1200, OffsetSource::kLearned, false, 0.75)}});
   return state;
+}
+
+void ExpectSameOffsets(const std::vector<LearnedOffset>& got,
+                       const std::vector<LearnedOffset>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(got[i].key, want[i].key);
+    EXPECT_EQ(got[i].offset_m, want[i].offset_m);  // bit for bit
+    EXPECT_EQ(got[i].sd_m, want[i].sd_m);
+    EXPECT_EQ(got[i].n, want[i].n);
+    EXPECT_EQ(got[i].source, want[i].source);
+    EXPECT_EQ(got[i].mismatch, want[i].mismatch);
+  }
 }
 
 TEST(OffsetStateTest, RoundTripsExactly) {
@@ -41,26 +62,20 @@ TEST(OffsetStateTest, RoundTripsExactly) {
   auto parsed = ParseOffsetState(text, "offsets.json");
   ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
   EXPECT_EQ(parsed->site_name, state.site_name);
-  EXPECT_EQ(parsed->device, state.device);
   EXPECT_EQ(parsed->written_usec, state.written_usec);
-  ASSERT_EQ(parsed->offsets.size(), state.offsets.size());
-  for (size_t i = 0; i < state.offsets.size(); ++i) {
-    const LearnedOffset& want = state.offsets[i];
-    const LearnedOffset& got = parsed->offsets[i];
-    EXPECT_EQ(got.key, want.key);
-    EXPECT_EQ(got.offset_m, want.offset_m);  // bit for bit
-    EXPECT_EQ(got.sd_m, want.sd_m);
-    EXPECT_EQ(got.n, want.n);
-    EXPECT_EQ(got.source, want.source);
-    EXPECT_EQ(got.mismatch, want.mismatch);
+  ASSERT_EQ(parsed->devices.size(), state.devices.size());
+  for (size_t i = 0; i < state.devices.size(); ++i) {
+    EXPECT_EQ(parsed->devices[i].device, state.devices[i].device);
+    EXPECT_EQ(parsed->devices[i].written_usec, state.devices[i].written_usec);
+    ExpectSameOffsets(parsed->devices[i].offsets, state.devices[i].offsets);
   }
   EXPECT_EQ(OffsetStateToJson(*parsed), text);
 }
 
-TEST(OffsetStateTest, WritesVersionTwoWithFormatSiteDeviceAndTime) {
+TEST(OffsetStateTest, WritesVersionThreeWithFormatSiteTimeAndDevices) {
   const std::string text = OffsetStateToJson(GoodState());
   EXPECT_NE(text.find("\"format\": \"rttloc-offsets\""), std::string::npos) << text;
-  EXPECT_NE(text.find("\"version\": 2"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"version\": 3"), std::string::npos) << text;
   EXPECT_NE(text.find("\"site\": \"Box store\""), std::string::npos) << text;
   EXPECT_NE(text.find("\"device\": \"iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc\""), std::string::npos)
       << text;
@@ -68,16 +83,71 @@ TEST(OffsetStateTest, WritesVersionTwoWithFormatSiteDeviceAndTime) {
   EXPECT_EQ(text.back(), '\n');
 }
 
-TEST(OffsetStateTest, AnEmptyListIsValid) {
+TEST(OffsetStateTest, EmptyListsAreValid) {
   OffsetState state;
   state.site_name = "Lab";
   auto parsed = ParseOffsetState(OffsetStateToJson(state), "s");
   ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
-  EXPECT_TRUE(parsed->offsets.empty());
+  EXPECT_TRUE(parsed->devices.empty());
+  state.devices.push_back({kIntel, 5, {}});
+  parsed = ParseOffsetState(OffsetStateToJson(state), "s");
+  ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
+  ASSERT_EQ(parsed->devices.size(), 1u);
+  EXPECT_TRUE(parsed->devices[0].offsets.empty());
+}
+
+// A device starts from its own offsets. A known device takes an unknown one's (a version-1 file);
+// an unknown device (a replay) takes the most recently written.
+TEST(OffsetStateTest, FindsADevicesOffsets) {
+  OffsetState state = GoodState();
+  EXPECT_EQ(FindDeviceOffsets(state, kIntel), &state.devices[0]);
+  EXPECT_EQ(FindDeviceOffsets(state, kQualcomm), &state.devices[1]);
+  EXPECT_EQ(FindDeviceOffsets(state, "mt7921e 20230526"), nullptr);
+  EXPECT_EQ(FindDeviceOffsets(state, ""), &state.devices[0]);
+  state.devices[1].written_usec = state.devices[0].written_usec + 1;
+  EXPECT_EQ(FindDeviceOffsets(state, ""), &state.devices[1]);
+  state.devices.push_back({"", 1, {}});
+  EXPECT_EQ(FindDeviceOffsets(state, "mt7921e 20230526"), &state.devices[2]);
+  EXPECT_EQ(FindDeviceOffsets(state, ""), &state.devices[2]);
+  EXPECT_EQ(FindDeviceOffsets(OffsetState{}, ""), nullptr);
+}
+
+TEST(OffsetStateTest, PutReplacesADevicesOffsetsAndKeepsTheOthers) {
+  OffsetState state = GoodState();
+  std::vector<LearnedOffset> learned = state.devices[1].offsets;
+  learned[0].offset_m = 2493.25;
+  learned.push_back(Offset("a0:b1:c2", SubBand::k6g, RangingMode::kOneSided, 2618.0, 0,
+                           OffsetSource::kPrior, false, 30.0));  // not kept
+  PutDeviceOffsets(state, kQualcomm, 1'766'000'000'000'000, learned);
+  ASSERT_EQ(state.devices.size(), 2u);
+  EXPECT_EQ(state.devices[0].device, kIntel);
+  EXPECT_EQ(state.devices[0].offsets.size(), 3u);
+  EXPECT_EQ(state.devices[1].written_usec, 1'766'000'000'000'000u);
+  ASSERT_EQ(state.devices[1].offsets.size(), 1u);
+  EXPECT_EQ(state.devices[1].offsets[0].offset_m, 2493.25);
+  PutDeviceOffsets(state, "", 7, learned);
+  ASSERT_EQ(state.devices.size(), 3u);
+  EXPECT_EQ(state.devices[2].device, "");
+}
+
+TEST(OffsetStateTest, PutForgetsTheLeastRecentlyWrittenDevicesBeyondTheLimit) {
+  OffsetState state;
+  for (size_t i = 0; i < kMaxStoredDevices + 3; ++i) {
+    // Written out of order: device 2 is the oldest, then 0, 1, 3, 4, ...
+    const uint64_t written = i == 2 ? 1 : 10 + i;
+    PutDeviceOffsets(state, "card " + std::to_string(i), written, {});
+  }
+  ASSERT_EQ(state.devices.size(), kMaxStoredDevices);
+  for (const DeviceOffsets& device : state.devices) {
+    EXPECT_NE(device.device, "card 2");
+    EXPECT_NE(device.device, "card 0");
+    EXPECT_NE(device.device, "card 1");
+  }
+  EXPECT_EQ(state.devices.back().device, "card " + std::to_string(kMaxStoredDevices + 2));
 }
 
 TEST(OffsetStateTest, KeepsOnlyWhatWasLearned) {
-  std::vector<LearnedOffset> all = GoodState().offsets;
+  std::vector<LearnedOffset> all = GoodState().devices[0].offsets;
   all.push_back(Offset("a0:b1:c2", SubBand::k6g, RangingMode::kOneSided, 2618.0, 0,
                        OffsetSource::kPrior, false, 30.0));
   all.push_back(Offset("a0:b1:c2", SubBand::k5gHigh, RangingMode::kOneSided, 2600.0, 0,
@@ -132,58 +202,102 @@ TEST(OffsetStateTest, RejectsATornFileAtEveryLength) {
 TEST(OffsetStateTest, RejectsAnotherFormatOrVersion) {
   ExpectRejected(Edited("\"rttloc-offsets\"", "\"rttloc-site\""),
                  {"format", "not an offsets state file"});
-  ExpectRejected(Edited("\"version\": 2", "\"version\": 3"), {"version 3", "not supported"});
-  ExpectRejected(Edited("\"version\": 2", "\"version\": 0"), {"version 0", "not supported"});
-  ExpectRejected(Edited("\"version\": 2", "\"version\": \"2\""), {"version", "integer"});
-  ExpectRejected(Edited("\"version\": 2,", ""), {"version", "missing"});
+  ExpectRejected(Edited("\"version\": 3", "\"version\": 4"), {"version 4", "not supported"});
+  ExpectRejected(Edited("\"version\": 3", "\"version\": 0"), {"version 0", "not supported"});
+  ExpectRejected(Edited("\"version\": 3", "\"version\": \"3\""), {"version", "integer"});
+  ExpectRejected(Edited("\"version\": 3,", ""), {"version", "missing"});
 }
 
-// Version 1 files, written before the device was recorded, are read with the device unknown; a
-// version 2 file must name it (empty when the backend could not tell), and version 1 must not.
-TEST(OffsetStateTest, ReadsVersionOneWithoutADevice) {
-  const std::string device = "\"device\": \"iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc\",";
-  std::string v1 = Edited("\"version\": 2", "\"version\": 1");
-  v1.replace(v1.find(device), device.size(), "");
-  auto parsed = ParseOffsetState(v1, "offsets.json");
+// Version 2 held one device's offsets, version 1 one unknown device's: both are read as a file of
+// one device. Each version has its own keys.
+TEST(OffsetStateTest, ReadsVersionsOneAndTwoAsOneDevice) {
+  const std::string entries =
+      "[{\"oui\": \"a0:b1:c2\", \"band\": \"2g4\", \"mode\": \"one_sided\", "
+      "\"offset_m\": 2571.5, \"sd_m\": 0.5, \"n\": 900, \"source\": \"learned\", "
+      "\"mismatch\": false}]";
+  const std::string v2 =
+      "{\"format\": \"rttloc-offsets\", \"version\": 2, \"site\": \"Box store\", "
+      "\"device\": \"" +
+      std::string(kIntel) + "\", \"written_usec\": 42, \"offsets\": " + entries + "}";
+  auto parsed = ParseOffsetState(v2, "offsets.json");
   ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
-  EXPECT_EQ(parsed->device, "");
-  EXPECT_EQ(parsed->offsets.size(), 3u);
-  ExpectRejected(Edited("\"version\": 2", "\"version\": 1"), {"device", "unknown"});
-  ExpectRejected(Edited(device, ""), {"device", "missing"});
-  ExpectRejected(Edited(device, "\"device\": 7,"), {"device"});
+  EXPECT_EQ(parsed->site_name, "Box store");
+  EXPECT_EQ(parsed->written_usec, 42u);
+  ASSERT_EQ(parsed->devices.size(), 1u);
+  EXPECT_EQ(parsed->devices[0].device, kIntel);
+  EXPECT_EQ(parsed->devices[0].written_usec, 42u);
+  ASSERT_EQ(parsed->devices[0].offsets.size(), 1u);
+  EXPECT_EQ(parsed->devices[0].offsets[0].offset_m, 2571.5);
+
+  const std::string device = "\"device\": \"" + std::string(kIntel) + "\", ";
+  std::string v1 = v2;
+  v1.replace(v1.find("\"version\": 2"), 12, "\"version\": 1");
+  v1.replace(v1.find(device), device.size(), "");
+  parsed = ParseOffsetState(v1, "offsets.json");
+  ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
+  ASSERT_EQ(parsed->devices.size(), 1u);
+  EXPECT_EQ(parsed->devices[0].device, "");
+  EXPECT_EQ(parsed->devices[0].offsets.size(), 1u);
+
+  std::string v2_without_device = v2;
+  v2_without_device.replace(v2_without_device.find(device), device.size(), "");
+  ExpectRejected(v2_without_device, {"device", "missing"});
+  std::string v1_with_device = v2;
+  v1_with_device.replace(v1_with_device.find("\"version\": 2"), 12, "\"version\": 1");
+  ExpectRejected(v1_with_device, {"device", "unknown"});
+  std::string v3_with_offsets = OffsetStateToJson(GoodState());
+  v3_with_offsets.replace(v3_with_offsets.find("\"format\""), 0, "\"offsets\": [], ");
+  ExpectRejected(v3_with_offsets, {"offsets", "unknown"});
 }
 
 TEST(OffsetStateTest, RejectsBadKeys) {
-  ExpectRejected(Edited("\"a0:b1:c2\"", "\"a0:b1\""), {"offsets[", ".oui"});
-  ExpectRejected(Edited("\"5g-low\"", "\"5g\""), {"offsets[", ".band"});
-  ExpectRejected(Edited("\"one_sided\"", "\"one-sided\""), {"offsets[", ".mode"});
-  ExpectRejected(Edited("\"learned\"", "\"guessed\""), {"offsets[", ".source", "guessed"});
+  ExpectRejected(Edited("\"a0:b1:c2\"", "\"a0:b1\""), {"devices[0].offsets[", ".oui"});
+  ExpectRejected(Edited("\"5g-low\"", "\"5g\""), {"devices[0].offsets[", ".band"});
+  ExpectRejected(Edited("\"one_sided\"", "\"one-sided\""), {"devices[0].offsets[", ".mode"});
+  ExpectRejected(Edited("\"learned\"", "\"guessed\""),
+                 {"devices[0].offsets[", ".source", "guessed"});
   ExpectRejected(Edited("\"learned\"", "\"site\""), {".source", "not a learned offset"});
   ExpectRejected(Edited("\"mismatch\": false", "\"mismatch\": 0"), {".mismatch", "true or false"});
-  ExpectRejected(Edited("\"n\": 345,", ""), {"offsets[0].n", "missing"});
-  ExpectRejected(Edited("\"n\": 345", "\"n\": 345, \"extra\": 1"), {"offsets[0].extra", "unknown"});
+  ExpectRejected(Edited("\"n\": 345,", ""), {"devices[0].offsets[0].n", "missing"});
+  ExpectRejected(Edited("\"n\": 345", "\"n\": 345, \"extra\": 1"),
+                 {"devices[0].offsets[0].extra", "unknown"});
   ExpectRejected(Edited("\"site\"", "\"sitename\""), {"site", "missing"});
-  ExpectRejected(Edited("\"offsets\": [", "\"offsets\": 3, \"x\": ["), {"offsets", "array"});
+  ExpectRejected(Edited("\"offsets\": [", "\"offsets\": 3, \"x\": ["),
+                 {"devices[0].offsets", "array"});
+  ExpectRejected(Edited("\"devices\": [", "\"devices\": 3, \"x\": ["), {"devices", "array"});
+  ExpectRejected(Edited("\"device\": \"iwlwifi", "\"device\": 7, \"y\": \"iwlwifi"),
+                 {"devices[0].device"});
+  ExpectRejected(Edited("\"device\": \"iwlwifi", "\"name\": \"iwlwifi"),
+                 {"devices[0].device", "missing"});
 }
 
 TEST(OffsetStateTest, RejectsNumbersOutOfRange) {
-  ExpectRejected(Edited("2612.123456789012", "3500.5"), {"offsets[0].offset_m", "0..3000"});
-  ExpectRejected(Edited("2612.123456789012", "-1"), {"offsets[0].offset_m", "0..3000"});
-  ExpectRejected(Edited("-0.73", "150"), {"offsets[2].offset_m", "-100..100"});
-  ExpectRejected(Edited("1.25", "-0.5"), {"offsets[0].sd_m", "0..1000"});
-  ExpectRejected(Edited("\"n\": 345", "\"n\": -3"), {"offsets[0].n", ">= 0"});
-  ExpectRejected(Edited("\"n\": 345", "\"n\": 3.5"), {"offsets[0].n", "integer"});
-  ExpectRejected(Edited("1765000000123456", "-5"), {"written_usec"});
+  ExpectRejected(Edited("2612.123456789012", "3500.5"),
+                 {"devices[0].offsets[0].offset_m", "0..3000"});
+  ExpectRejected(Edited("2612.123456789012", "-1"), {"devices[0].offsets[0].offset_m", "0..3000"});
+  ExpectRejected(Edited("-0.73", "150"), {"devices[0].offsets[2].offset_m", "-100..100"});
+  ExpectRejected(Edited("1.25", "-0.5"), {"devices[0].offsets[0].sd_m", "0..1000"});
+  ExpectRejected(Edited("\"n\": 345", "\"n\": -3"), {"devices[0].offsets[0].n", ">= 0"});
+  ExpectRejected(Edited("\"n\": 345", "\"n\": 3.5"), {"devices[0].offsets[0].n", "integer"});
+  ExpectRejected(Edited("1764000000000000", "-5"), {"devices[1].written_usec", ">= 0"});
+  ExpectRejected(Edited("\"written_usec\": 1765000000123456\n}", "\"written_usec\": -5\n}"),
+                 {"written_usec", ">= 0"});
   ExpectRejected(Edited("1.25", "1e999"), {"not JSON", "overflow"});  // not a finite double
-  ExpectRejected(Edited("1.25", "\"1.25\""), {"offsets[0].sd_m", "number"});
+  ExpectRejected(Edited("1.25", "\"1.25\""), {"devices[0].offsets[0].sd_m", "number"});
 }
 
-TEST(OffsetStateTest, RejectsDuplicateKeys) {
+TEST(OffsetStateTest, RejectsDuplicateKeysAndDevices) {
   OffsetState state = GoodState();
-  state.offsets.push_back(state.offsets[1]);
-  state.offsets.back().offset_m = 460.0;
+  std::vector<LearnedOffset>& offsets = state.devices[0].offsets;
+  offsets.push_back(offsets[1]);
+  offsets.back().offset_m = 460.0;
+  ExpectRejected(
+      OffsetStateToJson(state),
+      {"devices[0].offsets[3]", "duplicate of devices[0].offsets[1]", "a0:b1:c2 2g4 one_sided"});
+  state = GoodState();
+  state.devices.push_back(state.devices[0]);
   ExpectRejected(OffsetStateToJson(state),
-                 {"offsets[3]", "duplicate of offsets[1]", "a0:b1:c2 2g4 one_sided"});
+                 {"devices[2].device", "duplicate of devices[0]", "iwlwifi 72.daa05125.0"});
 }
 
 }  // namespace

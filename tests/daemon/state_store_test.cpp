@@ -52,6 +52,12 @@ std::vector<core::LearnedOffset> Learned() {
   return {a, site, b};
 }
 
+core::OffsetState State(const std::string& site, const std::string& device) {
+  core::OffsetState state{site, 1'765'000'000'000'000, {}};
+  core::PutDeviceOffsets(state, device, state.written_usec, Learned());
+  return state;
+}
+
 TEST_F(StateStoreTest, WritesAndReplacesLeavingNoTemporaryFile) {
   const fs::path path = dir_ / "offsets.json";
   ASSERT_TRUE(WriteFileAtomically(path, "first\n").has_value());
@@ -117,33 +123,40 @@ TEST_F(StateStoreTest, AReadOnlyFolderIsAnError) {
 
 TEST_F(StateStoreTest, SavedOffsetsLoadBackForTheSameSite) {
   const fs::path path = dir_ / "offsets.json";
-  ASSERT_TRUE(SaveOffsetState(path, "Box store", "iwlwifi 72.0", Learned(), 1'765'000'000'000'000)
-                  .has_value());
+  core::OffsetState state = State("Box store", "iwlwifi 72.0");
+  core::PutDeviceOffsets(state, "ath11k_pci 1.1", 5, {Learned()[0]});
+  ASSERT_TRUE(SaveOffsetState(path, state).has_value());
   const LoadedOffsets loaded = LoadOffsetState(path, "Box store", 1'765'000'100);
   EXPECT_TRUE(loaded.warning.empty()) << loaded.warning;
-  ASSERT_EQ(loaded.offsets.size(), 2u);  // not the site's own
-  EXPECT_EQ(loaded.offsets[0].offset_m, 2611.75);
-  EXPECT_EQ(loaded.offsets[0].n, 420u);
-  EXPECT_EQ(loaded.offsets[1].offset_m, 455.0);
-  EXPECT_TRUE(loaded.offsets[1].mismatch);
-  EXPECT_EQ(loaded.device, "iwlwifi 72.0");
-  EXPECT_NE(loaded.note.find("restored 2 learned offsets"), std::string::npos) << loaded.note;
+  EXPECT_TRUE(loaded.note.empty()) << loaded.note;
+  EXPECT_EQ(loaded.state.site_name, "Box store");
+  ASSERT_EQ(loaded.state.devices.size(), 2u);
+  EXPECT_EQ(loaded.state.devices[0].device, "iwlwifi 72.0");
+  const std::vector<core::LearnedOffset>& offsets = loaded.state.devices[0].offsets;
+  ASSERT_EQ(offsets.size(), 2u);  // not the site's own
+  EXPECT_EQ(offsets[0].offset_m, 2611.75);
+  EXPECT_EQ(offsets[0].n, 420u);
+  EXPECT_EQ(offsets[1].offset_m, 455.0);
+  EXPECT_TRUE(offsets[1].mismatch);
+  EXPECT_EQ(loaded.state.devices[1].device, "ath11k_pci 1.1");
+  EXPECT_EQ(loaded.state.devices[1].offsets.size(), 1u);
 }
 
 TEST_F(StateStoreTest, AMissingFileIsAFirstRunWithoutWarning) {
   const LoadedOffsets loaded = LoadOffsetState(dir_ / "offsets.json", "Box store", 1);
-  EXPECT_TRUE(loaded.offsets.empty());
+  EXPECT_TRUE(loaded.state.devices.empty());
   EXPECT_TRUE(loaded.warning.empty()) << loaded.warning;
+  EXPECT_NE(loaded.note.find("does not exist"), std::string::npos) << loaded.note;
 }
 
 TEST_F(StateStoreTest, ATornFileIsSetAsideWithOneWarning) {
   const fs::path path = dir_ / "offsets.json";
-  ASSERT_TRUE(SaveOffsetState(path, "Box store", "", Learned(), 1).has_value());
+  ASSERT_TRUE(SaveOffsetState(path, State("Box store", "")).has_value());
   const std::string good = Read(path);
   const std::string torn = good.substr(0, good.size() / 2);
   ASSERT_TRUE(core::WriteFileText(path, torn).has_value());
   const LoadedOffsets loaded = LoadOffsetState(path, "Box store", 1'765'000'123);
-  EXPECT_TRUE(loaded.offsets.empty());
+  EXPECT_TRUE(loaded.state.devices.empty());
   EXPECT_NE(loaded.warning.find("corrupt"), std::string::npos) << loaded.warning;
   EXPECT_NE(loaded.warning.find("truncated"), std::string::npos) << loaded.warning;
   EXPECT_NE(loaded.warning.find("offsets.json.corrupt-1765000123"), std::string::npos)
@@ -155,9 +168,9 @@ TEST_F(StateStoreTest, ATornFileIsSetAsideWithOneWarning) {
 
 TEST_F(StateStoreTest, AnotherSitesOffsetsAreIgnoredWithAWarning) {
   const fs::path path = dir_ / "offsets.json";
-  ASSERT_TRUE(SaveOffsetState(path, "Hotel", "", Learned(), 1).has_value());
+  ASSERT_TRUE(SaveOffsetState(path, State("Hotel", "")).has_value());
   const LoadedOffsets loaded = LoadOffsetState(path, "Box store", 2);
-  EXPECT_TRUE(loaded.offsets.empty());
+  EXPECT_TRUE(loaded.state.devices.empty());
   EXPECT_NE(loaded.warning.find("site 'Hotel'"), std::string::npos) << loaded.warning;
   EXPECT_EQ(Names(), std::vector<std::string>{"offsets.json"});  // not corrupt: left in place
 }
@@ -166,7 +179,7 @@ TEST_F(StateStoreTest, AnUnreadableFileIsIgnoredWithAWarning) {
   const fs::path path = dir_ / "offsets.json";
   fs::create_directory(path);
   const LoadedOffsets loaded = LoadOffsetState(path, "Box store", 2);
-  EXPECT_TRUE(loaded.offsets.empty());
+  EXPECT_TRUE(loaded.state.devices.empty());
   EXPECT_NE(loaded.warning.find("cannot read"), std::string::npos) << loaded.warning;
 }
 

@@ -3,7 +3,8 @@
 learns them, saves them to its state file, and after kill -9 and a restart has them back at once
 (source "restored", the same values). A torn state file is set aside with one warning and the
 daemon runs on; a restored offset its first ranges contradict is learned again; another site's
-file, or another Wi-Fi device's, is ignored; without a state directory nothing is written.
+file is ignored, and each Wi-Fi device keeps its own offsets; without a state directory nothing is
+written.
 With legacy APs (`SimFtmResponders=no`) the ranges are one-sided and their ~2600 m offsets are
 learned. `rttlocctl offsets` shows all of it through the public D-Bus API."""
 import glob
@@ -28,6 +29,14 @@ def offsets(bus, *extra):
     if result.returncode != 0:
         raise AssertionError(f"rttlocctl offsets failed ({result.returncode}): {result.stderr}")
     return json.loads(result.stdout)
+
+
+def device_offsets(state, device="rttloc sim"):
+    """The offsets a state file (version 3) keeps for one Wi-Fi device, [] if none."""
+    for entry in state["devices"]:
+        if entry["device"] == device:
+            return entry["offsets"]
+    return []
 
 
 def key(entry):
@@ -96,7 +105,7 @@ class OffsetsStateTest(unittest.TestCase):
         while True:
             if os.path.exists(self.state_file):
                 state = harness.read_json(self.state_file)
-                if want_keys <= {key(e) for e in state["offsets"]}:
+                if want_keys <= {key(e) for e in device_offsets(state)}:
                     return state
             if time.monotonic() > deadline:
                 self.fail(f"{self.state_file} never held {want_keys}")
@@ -114,11 +123,12 @@ class OffsetsStateTest(unittest.TestCase):
 
         state = harness.read_json(self.state_file)
         self.assertEqual(state["format"], "rttloc-offsets")
-        self.assertEqual(state["version"], 2)
+        self.assertEqual(state["version"], 3)
         self.assertEqual(state["site"], self.site_name)
-        self.assertEqual(state["device"], "rttloc sim")
         self.assertGreater(state["written_usec"], 0)
-        saved = {key(e): e for e in state["offsets"]}
+        self.assertEqual([d["device"] for d in state["devices"]], ["rttloc sim"])
+        self.assertGreater(state["devices"][0]["written_usec"], 0)
+        saved = {key(e): e for e in device_offsets(state)}
         self.assertTrue(learned_keys <= set(saved), (learned_keys, saved))
         for entry in saved.values():
             self.assertIn(entry["source"], LEARNED + ("restored",))
@@ -202,7 +212,7 @@ class OffsetsStateTest(unittest.TestCase):
         fix = json.loads(harness.ctl(self.bus, "position", "--json").stdout)
         self.assertGreater(fix["UsedAps"], 0, fix)
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
-        saved = {key(e) for e in harness.read_json(self.state_file)["offsets"]}
+        saved = {key(e) for e in device_offsets(harness.read_json(self.state_file))}
         self.assertTrue({key(r) for r in interior} <= saved, saved)
 
     def test_a_stale_restored_offset_is_found_and_learned_again(self):
@@ -240,7 +250,7 @@ class OffsetsStateTest(unittest.TestCase):
             self.assertIn(rows[k]["source"], LEARNED, rows[k])
             self.assertLess(abs(rows[k]["offset_m"] - self.true_offsets[k]), 30.0, rows[k])
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
-        saved = {key(e): e for e in harness.read_json(self.state_file)["offsets"]}
+        saved = {key(e): e for e in device_offsets(harness.read_json(self.state_file))}
         for k in stale_keys:
             self.assertLess(abs(saved[k]["offset_m"] - self.true_offsets[k]), 30.0, saved[k])
 
@@ -269,13 +279,14 @@ class OffsetsStateTest(unittest.TestCase):
         rows = self.wait_for_learned_offsets(daemon, timeout=150)
         self.wait_for_state_file({key(r) for r in rows if r["source"] in LEARNED})
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
-        self.assertEqual(harness.read_json(self.state_file)["version"], 2)
+        self.assertEqual(harness.read_json(self.state_file)["version"], 3)
         self.assertEqual(harness.read_text(aside[0]), torn)
 
-    def test_offsets_of_another_wifi_device_are_ignored(self):
-        # One-sided offsets depend on the initiator's driver and firmware too: a file another
-        # device wrote (here a real NIC's, read by the simulator) is not restored, and is replaced
-        # by the next save. A version-1 file, which does not say, is restored (and checked).
+    def test_each_wifi_device_keeps_its_own_offsets(self):
+        # One-sided offsets depend on the initiator's driver and firmware too: offsets another
+        # device learned (here a real NIC's, in a version-2 file, read by the simulator) are not
+        # restored, and are kept beside this device's. A version-1 file, which does not say, is
+        # restored (and checked), and becomes this device's.
         entry = {"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided", "offset_m": 2610.0,
                  "sd_m": 1.0, "n": 100, "source": "learned", "mismatch": False}
         with open(self.state_file, "w") as f:
@@ -284,23 +295,41 @@ class OffsetsStateTest(unittest.TestCase):
                        "offsets": [entry]}, f)
         daemon = self.start(LEARN_SPEED)
         log = daemon.read_log()
-        self.assertIn(f"{self.state_file} holds offsets learned with another Wi-Fi device "
-                      "('iwlwifi 72.daa05125.0'; this one is 'rttloc sim'): ignored", log)
+        self.assertIn(f"{self.state_file} holds no offsets learned with Wi-Fi device 'rttloc sim' "
+                      "(only with 'iwlwifi 72.daa05125.0', which are kept): learning starts "
+                      "again", log)
         self.assertNotIn("restored 1 learned offsets", log)
         self.assertFalse(any(r["source"] == "restored" for r in offsets(self.bus)))
         rows = self.wait_for_learned_offsets(daemon, timeout=150)
-        state = self.wait_for_state_file({key(r) for r in rows if r["source"] in LEARNED})
-        self.assertEqual(state["device"], "rttloc sim")
+        self.wait_for_state_file({key(r) for r in rows if r["source"] in LEARNED})
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        state = harness.read_json(self.state_file)
+        self.assertEqual(sorted(d["device"] for d in state["devices"]),
+                         ["iwlwifi 72.daa05125.0", "rttloc sim"])
+        self.assertEqual(device_offsets(state, "iwlwifi 72.daa05125.0"), [entry])
+        self.assertEqual(
+            [d["written_usec"] for d in state["devices"] if d["device"] != "rttloc sim"], [1])
+
+        saved = device_offsets(state)
+        daemon = self.start(1)
+        self.assertIn(f"restored {len(saved)} learned offsets from {self.state_file} "
+                      "(Wi-Fi device 'rttloc sim')", daemon.read_log())
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        self.assertEqual(device_offsets(harness.read_json(self.state_file),
+                                        "iwlwifi 72.daa05125.0"), [entry])
 
         with open(self.state_file, "w") as f:
             json.dump({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
                        "written_usec": 1, "offsets": [entry]}, f)
         daemon = self.start(1)
-        self.assertIn(f"restored 1 learned offsets from {self.state_file}", daemon.read_log())
+        self.assertIn(f"restored 1 learned offsets from {self.state_file} (learned with a Wi-Fi "
+                      "device that did not say which: now kept for 'rttloc sim')",
+                      daemon.read_log())
         self.assertEqual([r["source"] for r in offsets(self.bus) if key(r) == key(entry)],
                          ["restored"])
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        self.assertEqual([d["device"] for d in harness.read_json(self.state_file)["devices"]],
+                         ["rttloc sim"])
 
     def test_another_sites_offsets_are_ignored(self):
         other = {"format": "rttloc-offsets", "version": 1, "site": "Hotel", "written_usec": 1,

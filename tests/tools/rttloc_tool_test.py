@@ -102,8 +102,9 @@ with tempfile.TemporaryDirectory() as work:
     learned_keys = {(o["oui"], o["band"], o["mode"]) for o in first["offsets"]
                     if o["source"] in ("initialised", "learned")}
     check(saved["format"] == "rttloc-offsets" and saved["site"] == json.load(open(blind_site))["name"]
-          and {(o["oui"], o["band"], o["mode"]) for o in saved["offsets"]} == learned_keys
-          and len(learned_keys) >= 3,
+          and [d["device"] for d in saved["devices"]] == [""]
+          and {(o["oui"], o["band"], o["mode"]) for o in saved["devices"][0]["offsets"]}
+          == learned_keys and len(learned_keys) >= 3,
           f"evaluate --save-state writes the {len(learned_keys)} offsets it learned as a state file")
     again = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay, "--json",
                            "--state", state).stdout)
