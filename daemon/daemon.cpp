@@ -229,6 +229,7 @@ Result<void> Daemon::SetUpBus() {
     return MakeOffsets(engine_->pipeline->Offsets());
   };
   handlers.reload = [this]() { return Reload(); };
+  handlers.forget_offsets = [this]() { return ForgetOffsets(); };
   RTTLOC_ASSIGN_OR_RETURN(service_, sd::LocatorService::Create(bus_.get(), *loop_, RTTLOC_VERSION,
                                                                std::move(handlers)));
   service_->SetManager(ManagerState(NowS()));
@@ -519,9 +520,25 @@ std::string Daemon::OffsetsFingerprint() const {
       {site_name_, 0, {{"", 0, core::PersistableOffsets(engine_->pipeline->Offsets())}}});
 }
 
+Result<uint32_t> Daemon::ForgetOffsets() {
+  if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
+  if (!config_.pipeline.self_calibration.enabled) {
+    return MakeError(ErrorCode::kUnsupported,
+                     "nothing is learned here ([Calibration] SelfCalibration=no)");
+  }
+  const size_t forgotten = offsets_.Forget(*engine_->pipeline);
+  SaveOffsets(/*force=*/true);
+  Log(LogLevel::kInfo,
+      "forgot %zu learned offsets (every Wi-Fi device's, on site '%s'), as Manager.ForgetOffsets "
+      "asked: learning starts again",
+      forgotten, site_name_.c_str());
+  return static_cast<uint32_t>(forgotten);
+}
+
 void Daemon::SaveOffsets(bool force) {
-  // Before the device is known nothing was learned, and the file stays as it is.
-  if (!engine_ || state_path_.empty() || !offsets_.device()) return;
+  // Before the device is known nothing was learned, and the file stays as it is (unless it must
+  // forget).
+  if (!engine_ || state_path_.empty() || (!force && !offsets_.device())) return;
   const std::string now = OffsetsFingerprint();
   if (!force && now == saved_offsets_) return;
   Result<void> saved = SaveOffsetState(

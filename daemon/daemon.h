@@ -65,6 +65,8 @@ class Daemon {
   void SyncOffsets();
   // Logs the hardware backend's Wi-Fi device when it becomes known or changes.
   void NoteDevice();
+  // Manager.ForgetOffsets: every device's learned offsets, in the pipeline and on disk; how many.
+  core::Result<uint32_t> ForgetOffsets();
   // Writes the learned offsets to the state file if they changed since it was read or written, or
   // (`force`) in any case.
   void SaveOffsets(bool force = false);

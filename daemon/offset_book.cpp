@@ -63,6 +63,16 @@ OffsetBook::Change OffsetBook::Sync(const std::optional<std::string>& device,
   return change;
 }
 
+size_t OffsetBook::Forget(core::Pipeline& pipeline) {
+  size_t forgotten = core::PersistableOffsets(pipeline.Offsets()).size();
+  for (const core::DeviceOffsets& entry : stored_.devices) {
+    if (!device_ || entry.device != *device_) forgotten += entry.offsets.size();
+  }
+  stored_.devices.clear();
+  pipeline.ForgetLearned();
+  return forgotten;
+}
+
 core::OffsetState OffsetBook::ToSave(const core::Pipeline& pipeline, uint64_t now_usec) const {
   core::OffsetState state = stored_;
   state.site_name = pipeline.site().name;

@@ -33,6 +33,8 @@ class OffsetBook {
   // An unknown device (empty) is taken for whichever device is known.
   Change Sync(const std::optional<std::string>& device, core::Pipeline& pipeline,
               uint64_t now_usec);
+  // Forgets every device's learned offsets, the pipeline's too (the site's stay); how many.
+  size_t Forget(core::Pipeline& pipeline);
   // The device whose offsets the pipeline holds; nullopt before the first Sync with a device.
   const std::optional<std::string>& device() const { return device_; }
   // Every device's offsets, the pipeline's as device()'s (when it is known), to be written.

@@ -1,6 +1,6 @@
 // rttlocctl: a client of rttlocd that uses only its public D-Bus API (docs/dbus-api.md):
-// status, position, watch, aps, offsets, map. Errors are one line: the daemon is absent, access is
-// denied by the bus policy, there is no fix yet.
+// status, position, watch, aps, offsets (and offsets --forget), map. Errors are one line: the
+// daemon is absent, access is denied by the bus policy, there is no fix yet.
 #include <systemd/sd-bus.h>
 
 #include <CLI/CLI.hpp>
@@ -51,6 +51,10 @@ std::string Describe(const sd_bus_error* error, int r) {
     return "rttlocd is not running on " + BusWords() + " (nothing owns " + sd::kBusName + ")";
   }
   if (name == "org.freedesktop.DBus.Error.AccessDenied") {
+    // The daemon's own check on methods that change state, rather than the bus policy.
+    if (message.find("is for root (or rttlocd's own user)") != std::string::npos) {
+      return "access denied by rttlocd: " + message;
+    }
     return "access denied by " + BusWords() +
            "'s policy: the position is for root and the members of group rttloc" +
            (message.empty() ? "" : " (" + message + ")");
@@ -363,6 +367,18 @@ int Aps() {
   return 0;
 }
 
+// offsets --forget: ForgetOffsets, and what it did.
+int ForgetOffsets() {
+  SdBusPtr bus = Connect();
+  SdBusMessagePtr reply = Call(bus.get(), sd::kRootPath, sd::kManagerInterface, "ForgetOffsets");
+  uint32_t forgotten = 0;
+  if (sd_bus_message_read(reply.get(), "u", &forgotten) < 0) {
+    throw Failure("malformed ForgetOffsets reply");
+  }
+  std::printf("forgot %u learned offsets: learning starts again from the next ranges\n", forgotten);
+  return 0;
+}
+
 // offsets: GetOffsets as a table, or as a JSON array with the same columns.
 int Offsets(bool json) {
   SdBusPtr bus = Connect();
@@ -591,6 +607,12 @@ int main(int argc, char** argv) {
       app.add_subcommand("offsets", "the range offsets in use: the site's and the learned ones");
   bool offsets_json = false;
   offsets->add_flag("--json", offsets_json, "one JSON array of objects");
+  bool offsets_forget = false;
+  offsets
+      ->add_flag("--forget", offsets_forget,
+                 "forget every learned offset, in rttlocd and its state file (root or rttlocd's "
+                 "user)")
+      ->excludes(offsets->get_option("--json"));
   CLI::App* map = app.add_subcommand("map", "draw the posterior as an SVG heat map");
   std::string svg;
   uint32_t max_cells = 40'000;
@@ -612,7 +634,7 @@ int main(int argc, char** argv) {
     if (*position) return Position(json);
     if (*watch) return Watch(watch_json);
     if (*aps) return Aps();
-    if (*offsets) return Offsets(offsets_json);
+    if (*offsets) return offsets_forget ? ForgetOffsets() : Offsets(offsets_json);
     if (*map) return Map(svg, max_cells);
     if (*range)
       return rttloc::nl80211::RangeCommand(range_interface, range_bssids, range_burst, stdout,

@@ -307,26 +307,47 @@ struct LocatorService::Access {
     });
   }
 
+  // Methods that change state are for root and the daemon's own user: 0 if the caller is one,
+  // else the error set on `error`.
+  static int CheckMayChangeState(sd_bus_message* m, const LocatorService& s, const char* method,
+                                 sd_bus_error* error) {
+    sd_bus_creds* creds = nullptr;
+    int r = sd_bus_query_sender_creds(m, SD_BUS_CREDS_EUID | SD_BUS_CREDS_AUGMENT, &creds);
+    if (r < 0) return sd_bus_error_set(error, kErrorAccessDenied, "cannot identify the caller");
+    SdBusCredsPtr owned(creds);
+    uid_t euid = 0;
+    if (sd_bus_creds_get_euid(creds, &euid) < 0) {
+      return sd_bus_error_set(error, kErrorAccessDenied, "cannot identify the caller");
+    }
+    if (euid != 0 && euid != s.own_uid_) {
+      return sd_bus_error_setf(error, kErrorAccessDenied,
+                               "%s is for root (or rttlocd's own user), not uid %u", method,
+                               static_cast<unsigned>(euid));
+    }
+    return 0;
+  }
+
   static int Reload(sd_bus_message* m, void* userdata, sd_bus_error* error) {
     return Guard(error, [&] {
       LocatorService& s = Of(userdata);
-      sd_bus_creds* creds = nullptr;
-      int r = sd_bus_query_sender_creds(m, SD_BUS_CREDS_EUID | SD_BUS_CREDS_AUGMENT, &creds);
-      if (r < 0) return sd_bus_error_set(error, kErrorAccessDenied, "cannot identify the caller");
-      SdBusCredsPtr owned(creds);
-      uid_t euid = 0;
-      if (sd_bus_creds_get_euid(creds, &euid) < 0) {
-        return sd_bus_error_set(error, kErrorAccessDenied, "cannot identify the caller");
-      }
-      if (euid != 0 && euid != s.own_uid_) {
-        return sd_bus_error_setf(error, kErrorAccessDenied,
-                                 "Reload is for root (or rttlocd's own user), not uid %u",
-                                 static_cast<unsigned>(euid));
-      }
+      if (int r = CheckMayChangeState(m, s, "Reload", error); r < 0) return r;
       if (!s.handlers_.reload) return sd_bus_error_set(error, kErrorNotSupported, "no reload");
       Result<void> reloaded = s.handlers_.reload();
       if (!reloaded) return SetBusError(error, reloaded.error());
       return sd_bus_reply_method_return(m, "");
+    });
+  }
+
+  static int ForgetOffsets(sd_bus_message* m, void* userdata, sd_bus_error* error) {
+    return Guard(error, [&] {
+      LocatorService& s = Of(userdata);
+      if (int r = CheckMayChangeState(m, s, "ForgetOffsets", error); r < 0) return r;
+      if (!s.handlers_.forget_offsets) {
+        return sd_bus_error_set(error, kErrorNotSupported, "no learned offsets here");
+      }
+      Result<uint32_t> forgotten = s.handlers_.forget_offsets();
+      if (!forgotten) return SetBusError(error, forgotten.error());
+      return sd_bus_reply_method_return(m, "u", *forgotten);
     });
   }
 
@@ -395,6 +416,8 @@ const sd_bus_vtable kManagerVtable[] = {
                              A::GetOffsets, SD_BUS_VTABLE_UNPRIVILEGED),
     // Unprivileged for sd-bus: the handler checks the caller itself.
     SD_BUS_METHOD("Reload", "", "", A::Reload, SD_BUS_VTABLE_UNPRIVILEGED),
+    SD_BUS_METHOD_WITH_NAMES("ForgetOffsets", "", , "u", SD_BUS_PARAM(forgotten), A::ForgetOffsets,
+                             SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_VTABLE_END,
 };
 

@@ -110,6 +110,8 @@ class LocatorService {
     std::function<core::Result<std::vector<OffsetInfo>>()> get_offsets;
     // Called only for callers allowed to change state (root and the daemon's own user).
     std::function<core::Result<void>()> reload;
+    // The same; how many learned offsets were forgotten.
+    std::function<core::Result<uint32_t>()> forget_offsets;
   };
 
   // Registers the objects on `bus` (not yet the name) and attaches the bus to `loop`.

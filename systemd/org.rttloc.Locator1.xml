@@ -35,6 +35,9 @@
     </method>
     <method name="Reload">
     </method>
+    <method name="ForgetOffsets">
+      <arg name="forgotten" type="u" direction="out"/>
+    </method>
   </interface>
   <interface name="org.rttloc.Locator1.Position">
     <property name="Fix" type="(tdddiddddu)" access="read"/>

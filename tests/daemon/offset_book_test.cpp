@@ -182,6 +182,29 @@ TEST_F(OffsetBookTest, AnUnknownDeviceIsTakenForTheKnownOne) {
   EXPECT_EQ(InUse(kLow)->offset_m, 2611.75);
 }
 
+TEST_F(OffsetBookTest, ForgetForgetsEveryDevicesOffsetsButTheSites) {
+  OffsetBook book(stored_, "offsets.json");
+  book.Sync(std::string(kIntel), *pipeline_, 100);
+  pipeline_->RestoreOffsets({Learned(k2g4, 2571.25)});
+  EXPECT_EQ(book.Forget(*pipeline_), 3u);  // the Intel's two in use, the Qualcomm's stored one
+  EXPECT_FALSE(InUse(kLow).has_value());
+  EXPECT_FALSE(InUse(k2g4).has_value());
+  EXPECT_EQ(InUse(kSiteKey)->source, OffsetSource::kSite);
+  const core::OffsetState saved = book.ToSave(*pipeline_, 200);
+  ASSERT_EQ(saved.devices.size(), 1u);
+  EXPECT_EQ(saved.devices[0].device, kIntel);
+  EXPECT_TRUE(saved.devices[0].offsets.empty());
+  // Nothing comes back when the other device does.
+  book.Sync(std::string(kQualcomm), *pipeline_, 300);
+  EXPECT_FALSE(InUse(kLow).has_value());
+
+  OffsetBook before_the_device(stored_, "offsets.json");
+  EXPECT_EQ(before_the_device.Forget(*pipeline_), 2u);
+  EXPECT_TRUE(before_the_device.ToSave(*pipeline_, 400).devices.empty());
+  before_the_device.Sync(std::string(kIntel), *pipeline_, 500);
+  EXPECT_FALSE(InUse(kLow).has_value());
+}
+
 TEST_F(OffsetBookTest, WithoutAStateFileOnlyTheDeviceIsTracked) {
   OffsetBook book;
   const OffsetBook::Change change = book.Sync(std::string(kIntel), *pipeline_, 100);

@@ -331,6 +331,33 @@ class OffsetsStateTest(unittest.TestCase):
         self.assertEqual([d["device"] for d in harness.read_json(self.state_file)["devices"]],
                          ["rttloc sim"])
 
+    def test_rttlocctl_offsets_forget_forgets_them_in_the_daemon_and_on_disk(self):
+        entry = {"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided", "offset_m": 2610.0,
+                 "sd_m": 1.0, "n": 100, "source": "learned", "mismatch": False}
+        with open(self.state_file, "w") as f:
+            json.dump({"format": "rttloc-offsets", "version": 3, "site": self.site_name,
+                       "written_usec": 1, "devices": [
+                           {"device": "rttloc sim", "written_usec": 1, "offsets": [entry]},
+                           {"device": "iwlwifi 72.daa05125.0", "written_usec": 1,
+                            "offsets": [entry]}]}, f)
+        daemon = self.start(1)
+        self.assertEqual([r["source"] for r in offsets(self.bus) if key(r) == key(entry)],
+                         ["restored"])
+        result = harness.ctl(self.bus, "offsets", "--forget")
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertEqual(result.stdout,
+                         "forgot 2 learned offsets: learning starts again from the next ranges\n")
+        self.assertIn("forgot 2 learned offsets (every Wi-Fi device's, on site "
+                      f"'{self.site_name}'), as Manager.ForgetOffsets asked", daemon.read_log())
+        self.assertFalse(any(r["source"] in LEARNED + ("restored",) for r in offsets(self.bus)))
+        state = harness.read_json(self.state_file)
+        self.assertEqual([(d["device"], d["offsets"]) for d in state["devices"]],
+                         [("rttloc sim", [])])
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        both = harness.ctl(self.bus, "offsets", "--forget", "--json")
+        self.assertNotEqual(both.returncode, 0)
+        self.assertIn("--json excludes --forget", both.stderr)
+
     def test_another_sites_offsets_are_ignored(self):
         other = {"format": "rttloc-offsets", "version": 1, "site": "Hotel", "written_usec": 1,
                  "offsets": [{"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided",

@@ -319,6 +319,10 @@ class ReplayVenueTest(unittest.TestCase):
                          harness.MANAGER_IFACE + ".Reload"])
         self.assertNotEqual(result.returncode, 0)
         self.assertIn("AccessDenied", result.stderr)
+        result = member(ctl + ["offsets", "--forget"])
+        self.assertEqual(result.returncode, 1, result.stdout)
+        self.assertRegex(result.stderr, r"^rttlocctl: access denied by rttlocd: ForgetOffsets is "
+                                        r"for root \(or rttlocd's own user\), not uid \d+")
 
     def test_rttlocctl_draws_the_map(self):
         svg = os.path.join(self.venue.dir, "map.svg")

@@ -70,6 +70,10 @@ class LocatorServiceTest : public ::testing::Test {
       if (fail_reload_) return core::MakeError(core::ErrorCode::kParse, "x.conf:3: bad");
       return core::Ok();
     };
+    handlers.forget_offsets = [this]() -> core::Result<uint32_t> {
+      if (no_offsets_) return core::MakeError(core::ErrorCode::kUnsupported, "no radio here");
+      return 7u;
+    };
     auto service = LocatorService::Create(server, *loop_, "9.8.7", std::move(handlers));
     ASSERT_TRUE(service.has_value()) << service.error().ToString();
     service_ = std::move(*service);
@@ -597,6 +601,19 @@ TEST_F(LocatorServiceTest, ReloadRunsForRootAndReportsABadConfiguration) {
   CallResult bad = Call(kRootPath, kManagerInterface, "Reload");
   EXPECT_EQ(bad.error_name, kErrorInvalidConfig);
   EXPECT_EQ(bad.error_message, "x.conf:3: bad");
+}
+
+TEST_F(LocatorServiceTest, ForgetOffsetsRunsForRootAndSaysHowManyItForgot) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs to run as root (the caller check allows root)";
+  CallResult ok = Call(kRootPath, kManagerInterface, "ForgetOffsets");
+  ASSERT_TRUE(ok.reply) << ok.error_name << ": " << ok.error_message;
+  uint32_t forgotten = 0;
+  ASSERT_GE(sd_bus_message_read(ok.reply.get(), "u", &forgotten), 0);
+  EXPECT_EQ(forgotten, 7u);
+  no_offsets_ = true;
+  CallResult absent = Call(kRootPath, kManagerInterface, "ForgetOffsets");
+  EXPECT_EQ(absent.error_name, kErrorNotSupported);
+  EXPECT_EQ(absent.error_message, "no radio here");
 }
 
 // Canonical form of introspection XML for our interfaces: one line per member, argument and
