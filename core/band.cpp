@@ -65,6 +65,14 @@ std::string_view BandFamilyName(BandFamily family) {
   return "?";
 }
 
+Result<BandFamily> ParseBandFamily(std::string_view name) {
+  for (BandFamily family : {BandFamily::k2g4, BandFamily::k5g, BandFamily::k6g}) {
+    if (name == BandFamilyName(family)) return family;
+  }
+  return MakeError(ErrorCode::kParse,
+                   "'" + std::string(name) + "' is not a band family (want 2.4GHz, 5GHz or 6GHz)");
+}
+
 Result<void> CheckAssumedChannel(int freq_mhz, int bw_mhz) {
   if (!SubBandFromFrequency(freq_mhz)) {
     return MakeError(ErrorCode::kInvalidArgument,

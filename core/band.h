@@ -32,6 +32,7 @@ bool IsDfs(SubBand sub_band);
 std::string_view SubBandName(SubBand sub_band);  // "2g4", "5g-low", ...
 Result<SubBand> ParseSubBand(std::string_view name);
 std::string_view BandFamilyName(BandFamily family);  // "2.4GHz", "5GHz", "6GHz"
+Result<BandFamily> ParseBandFamily(std::string_view name);
 
 }  // namespace rttloc::core
 

@@ -120,12 +120,58 @@ Result<uint64_t> ParseWritten(JsonObjectReader& reader, const std::string& prefi
   return static_cast<uint64_t>(written);
 }
 
+Result<StoredP0> ParseP0(const Json& value, const std::string& path) {
+  RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(value, path));
+  StoredP0 p0;
+  RTTLOC_ASSIGN_OR_RETURN(p0.ap, reader.RequiredString("ap"));
+  if (p0.ap.empty()) return JsonError(path + ".ap", "want a site AP id, or \"*\"");
+  RTTLOC_ASSIGN_OR_RETURN(std::string band, reader.RequiredString("band"));
+  auto family = ParseBandFamily(band);
+  if (!family) return JsonError(path + ".band", family.error().message);
+  p0.family = *family;
+  RTTLOC_ASSIGN_OR_RETURN(p0.p0_dbm, reader.RequiredNumber("p0_dbm"));
+  if (p0.p0_dbm < kStoredMinP0Dbm || p0.p0_dbm > kStoredMaxP0Dbm) {
+    return JsonError(path + ".p0_dbm",
+                     "P0 " + std::to_string(p0.p0_dbm) + " dBm is outside -120..30 dBm");
+  }
+  RTTLOC_ASSIGN_OR_RETURN(p0.sd_db, reader.RequiredNumber("sd_db"));
+  if (p0.sd_db < 0.0 || p0.sd_db > kStoredMaxP0SdDb) {
+    return JsonError(path + ".sd_db",
+                     "sd " + std::to_string(p0.sd_db) + " dB is outside 0..100 dB");
+  }
+  RTTLOC_ASSIGN_OR_RETURN(int64_t n, reader.RequiredInt("n"));
+  if (n < 0) return JsonError(path + ".n", "want a count >= 0, got " + std::to_string(n));
+  p0.n = static_cast<size_t>(n);
+  RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
+  return p0;
+}
+
+Result<std::vector<StoredP0>> ParseP0s(JsonObjectReader& reader, const std::string& prefix) {
+  RTTLOC_ASSIGN_OR_RETURN(const Json* array, reader.Required("rssi_p0"));
+  if (!array->is_array()) return JsonError(prefix + "rssi_p0", "want an array");
+  std::vector<StoredP0> p0s;
+  std::map<std::pair<std::string, BandFamily>, size_t> first_index;
+  for (size_t i = 0; i < array->size(); ++i) {
+    const std::string path = prefix + "rssi_p0[" + std::to_string(i) + "]";
+    RTTLOC_ASSIGN_OR_RETURN(StoredP0 p0, ParseP0((*array)[i], path));
+    auto [it, inserted] = first_index.emplace(std::make_pair(p0.ap, p0.family), i);
+    if (!inserted) {
+      return JsonError(path, "duplicate of " + prefix + "rssi_p0[" + std::to_string(it->second) +
+                                 "] (" + p0.ap + " " + std::string(BandFamilyName(p0.family)) +
+                                 ")");
+    }
+    p0s.push_back(std::move(p0));
+  }
+  return p0s;
+}
+
 Result<DeviceOffsets> ParseDevice(const Json& value, const std::string& path) {
   RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(value, path));
   DeviceOffsets device;
   RTTLOC_ASSIGN_OR_RETURN(device.device, reader.RequiredString("device"));
   RTTLOC_ASSIGN_OR_RETURN(device.written_usec, ParseWritten(reader, path + "."));
   RTTLOC_ASSIGN_OR_RETURN(device.offsets, ParseOffsets(reader, path + "."));
+  RTTLOC_ASSIGN_OR_RETURN(device.rssi_p0, ParseP0s(reader, path + "."));
   RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
   return device;
 }
@@ -201,13 +247,41 @@ DeviceOffsets* FindDeviceOffsets(OffsetState& state, const std::string& device) 
       FindDeviceOffsets(static_cast<const OffsetState&>(state), device));
 }
 
+std::vector<StoredP0> StoreP0s(const Site& site, const std::vector<LearnedP0>& p0s) {
+  std::vector<StoredP0> out;
+  for (const LearnedP0& p0 : p0s) {
+    if (p0.ap_index >= static_cast<int>(site.aps.size())) continue;
+    out.push_back({p0.ap_index < 0 ? std::string("*") : site.aps[p0.ap_index].id, p0.family,
+                   p0.p0_dbm, p0.sd_db, p0.n});
+  }
+  return out;
+}
+
+std::vector<LearnedP0> RestorableP0s(const Site& site, const std::vector<StoredP0>& stored) {
+  std::map<std::string, int> index;
+  for (size_t i = 0; i < site.aps.size(); ++i) index.emplace(site.aps[i].id, static_cast<int>(i));
+  std::vector<LearnedP0> out;
+  for (const StoredP0& p0 : stored) {
+    int ap_index = -1;
+    if (p0.ap != "*") {
+      auto it = index.find(p0.ap);
+      if (it == index.end()) continue;
+      ap_index = it->second;
+    }
+    out.push_back({ap_index, p0.family, p0.p0_dbm, p0.sd_db, p0.n});
+  }
+  return out;
+}
+
 void PutDeviceOffsets(OffsetState& state, const std::string& device, uint64_t written_usec,
-                      const std::vector<LearnedOffset>& offsets) {
+                      const std::vector<LearnedOffset>& offsets, std::vector<StoredP0> rssi_p0) {
   auto it = std::find_if(state.devices.begin(), state.devices.end(),
                          [&](const DeviceOffsets& entry) { return entry.device == device; });
-  if (it == state.devices.end()) it = state.devices.insert(state.devices.end(), {device, 0, {}});
+  if (it == state.devices.end())
+    it = state.devices.insert(state.devices.end(), {device, 0, {}, {}});
   it->written_usec = written_usec;
   it->offsets = PersistableOffsets(offsets);
+  it->rssi_p0 = std::move(rssi_p0);
   while (state.devices.size() > kMaxStoredDevices) {
     state.devices.erase(std::min_element(state.devices.begin(), state.devices.end(),
                                          [](const DeviceOffsets& a, const DeviceOffsets& b) {
@@ -230,9 +304,18 @@ std::string OffsetStateToJson(const OffsetState& state) {
                          {"source", std::string(OffsetSourceName(offset.source))},
                          {"mismatch", offset.mismatch}});
     }
+    Json p0s = Json::array();
+    for (const StoredP0& p0 : device.rssi_p0) {
+      p0s.push_back({{"ap", p0.ap},
+                     {"band", std::string(BandFamilyName(p0.family))},
+                     {"p0_dbm", p0.p0_dbm},
+                     {"sd_db", p0.sd_db},
+                     {"n", static_cast<uint64_t>(p0.n)}});
+    }
     devices.push_back({{"device", device.device},
                        {"written_usec", device.written_usec},
-                       {"offsets", std::move(offsets)}});
+                       {"offsets", std::move(offsets)},
+                       {"rssi_p0", std::move(p0s)}});
   }
   Json document = {{"format", std::string(kFormat)},
                    {"version", kOffsetStateVersion},

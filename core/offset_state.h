@@ -9,8 +9,11 @@
 #include <string_view>
 #include <vector>
 
+#include "core/band.h"
 #include "core/result.h"
+#include "core/rssi_calibration.h"
 #include "core/self_calibration.h"
+#include "core/site.h"
 
 namespace rttloc::core {
 
@@ -25,13 +28,30 @@ inline constexpr size_t kMaxStoredDevices = 8;
 inline constexpr double kStoredOneSidedMinM = 0.0, kStoredOneSidedMaxM = 3000.0;
 inline constexpr double kStoredTwoSidedMaxAbsM = 100.0;
 inline constexpr double kStoredMaxSdM = 1000.0;
+// An RSSI P0 must be a level at 1 m some Wi-Fi device could report.
+inline constexpr double kStoredMinP0Dbm = -120.0, kStoredMaxP0Dbm = 30.0;
+inline constexpr double kStoredMaxP0SdDb = 100.0;
 
-// One-sided offsets depend on the initiator's timing as well as the AP's: each Wi-Fi device
-// (DeviceRadio::Identity; empty: unknown, as for a replay) has its own.
+// An RSSI model P0 learned with a device (core/rssi_calibration.h), under the site's AP id rather
+// than its index, so that it survives an edit of the site's AP list.
+struct StoredP0 {
+  std::string ap;  // the site AP's id; "*": the band family's common P0
+  BandFamily family = BandFamily::k5g;
+  double p0_dbm = 0.0;
+  double sd_db = 0.0;
+  size_t n = 0;
+};
+std::vector<StoredP0> StoreP0s(const Site& site, const std::vector<LearnedP0>& p0s);
+// Those of `stored` whose AP the site still has, by index.
+std::vector<LearnedP0> RestorableP0s(const Site& site, const std::vector<StoredP0>& stored);
+
+// One-sided offsets depend on the initiator's timing as well as the AP's, and levels on its
+// receiver: each Wi-Fi device (DeviceRadio::Identity; empty: unknown, as for a replay) has its own.
 struct DeviceOffsets {
   std::string device;
   uint64_t written_usec = 0;  // CLOCK_REALTIME when this device's offsets were last written
   std::vector<LearnedOffset> offsets;
+  std::vector<StoredP0> rssi_p0;
 };
 
 struct OffsetState {
@@ -45,10 +65,11 @@ struct OffsetState {
 const DeviceOffsets* FindDeviceOffsets(const OffsetState& state, const std::string& device);
 DeviceOffsets* FindDeviceOffsets(OffsetState& state, const std::string& device);
 
-// Makes `offsets`' persistable ones `device`'s, written at `written_usec` (replacing its entry),
-// and forgets the least recently written devices beyond kMaxStoredDevices.
+// Makes `offsets`' persistable ones and `rssi_p0` `device`'s, written at `written_usec` (replacing
+// its entry), and forgets the least recently written devices beyond kMaxStoredDevices.
 void PutDeviceOffsets(OffsetState& state, const std::string& device, uint64_t written_usec,
-                      const std::vector<LearnedOffset>& offsets);
+                      const std::vector<LearnedOffset>& offsets,
+                      std::vector<StoredP0> rssi_p0 = {});
 
 // What is worth keeping of a pipeline's offsets: the ones learned here (initialised, learned or
 // restored), not the site's nor a bare prior.

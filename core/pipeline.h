@@ -127,6 +127,8 @@ class Pipeline {
   std::vector<StaleOffset> TakeStaleOffsets() { return calibrator_.TakeStaleOffsets(); }
   // The RSSI model's learned P0s (core/rssi_calibration.h).
   std::vector<LearnedP0> RssiP0s() const { return rssi_calibrator_.Learned(); }
+  // Takes P0s learned by an earlier run with the same Wi-Fi device.
+  void RestoreRssiP0s(const std::vector<LearnedP0>& p0s) { rssi_calibrator_.Restore(p0s); }
   const PipelineOptions& options() const { return options_; }
   const std::optional<Fix>& last_fix() const { return last_fix_; }
   const PipelineCounters& counters() const { return counters_; }

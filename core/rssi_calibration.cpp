@@ -208,4 +208,22 @@ std::vector<LearnedP0> RssiCalibrator::Learned() const {
   return learned;
 }
 
+void RssiCalibrator::Restore(const std::vector<LearnedP0>& p0s) {
+  if (!options_.enabled) return;
+  for (const LearnedP0& p0 : p0s) {
+    if (p0.ap_index >= static_cast<int>(ap_positions_m_.size())) continue;
+    if (p0.ap_index < 0) {
+      BandState& band = bands_[p0.family];
+      band.p0_dbm = p0.p0_dbm;
+      band.n = p0.n;
+      band.samples.clear();
+      continue;
+    }
+    ApState& state = aps_[{p0.ap_index, p0.family}];
+    state.learned = p0;
+    state.samples.clear();
+    state.since_refit = 0;
+  }
+}
+
 }  // namespace rttloc::core

@@ -82,6 +82,10 @@ class RssiCalibrator {
                const std::optional<PriorFix>& prior);
   // The band families' common P0s, then the APs' own, in key order.
   std::vector<LearnedP0> Learned() const;
+  // Takes P0s learned by an earlier run with the same device (the daemon's state file): a band
+  // family's common P0 is used at once, without collecting levels first; an AP's own goes on
+  // learning from there.
+  void Restore(const std::vector<LearnedP0>& p0s);
 
  private:
   struct Sample {

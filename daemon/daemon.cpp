@@ -516,8 +516,11 @@ void Daemon::SyncOffsets() {
 
 std::string Daemon::OffsetsFingerprint() const {
   if (!engine_) return {};
-  return core::OffsetStateToJson(
-      {site_name_, 0, {{"", 0, core::PersistableOffsets(engine_->pipeline->Offsets())}}});
+  const core::Pipeline& pipeline = *engine_->pipeline;
+  return core::OffsetStateToJson({site_name_,
+                                  0,
+                                  {{"", 0, core::PersistableOffsets(pipeline.Offsets()),
+                                    core::StoreP0s(pipeline.site(), pipeline.RssiP0s())}}});
 }
 
 Result<uint32_t> Daemon::ForgetOffsets() {

@@ -90,6 +90,7 @@ int Run(const EvaluateArgs& args) {
     return 1;
   }
   std::vector<core::LearnedOffset> restored;
+  std::vector<core::StoredP0> restored_p0s;
   if (!args.state.empty()) {
     auto text = core::ReadFileText(args.state);
     if (!text) {
@@ -109,6 +110,7 @@ int Run(const EvaluateArgs& args) {
     // A replay does not say which Wi-Fi device it was: the latest device's offsets.
     if (const core::DeviceOffsets* device = core::FindDeviceOffsets(*state, "")) {
       restored = device->offsets;
+      restored_p0s = device->rssi_p0;
     }
   }
   std::ofstream trace;
@@ -128,6 +130,7 @@ int Run(const EvaluateArgs& args) {
   };
   nlohmann::json offsets = nlohmann::json::array();  // in use at the end of the last replay
   std::vector<core::LearnedOffset> last_offsets;
+  std::vector<core::StoredP0> last_p0s;
   nlohmann::json per_replay = nlohmann::json::array();
   if (!args.json) {
     std::printf("%-28s %7s %8s %8s %8s %8s %8s %9s %9s\n", "replay", "fixes", "median", "p90",
@@ -158,6 +161,7 @@ int Run(const EvaluateArgs& args) {
       return 1;
     }
     (*session)->pipeline().RestoreOffsets(restored);
+    (*session)->pipeline().RestoreRssiP0s(core::RestorableP0s(*site, restored_p0s));
     (*session)->RunToEnd();
     for (const core::StaleOffset& stale : (*session)->pipeline().TakeStaleOffsets()) {
       std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(),
@@ -185,6 +189,7 @@ int Run(const EvaluateArgs& args) {
     item["within_accuracy"] = fraction(replay_within, replay_scored);
     offsets = nlohmann::json::array();
     last_offsets = (*session)->pipeline().Offsets();
+    last_p0s = core::StoreP0s(*site, (*session)->pipeline().RssiP0s());
     for (const core::LearnedOffset& offset : last_offsets) {
       offsets.push_back({{"oui", offset.key.oui.ToString()},
                          {"band", std::string(core::SubBandName(offset.key.band))},
@@ -232,7 +237,7 @@ int Run(const EvaluateArgs& args) {
     const auto now_usec = std::chrono::duration_cast<std::chrono::microseconds>(
         std::chrono::system_clock::now().time_since_epoch());
     core::OffsetState state{site->name, static_cast<uint64_t>(now_usec.count()), {}};
-    core::PutDeviceOffsets(state, "", state.written_usec, last_offsets);
+    core::PutDeviceOffsets(state, "", state.written_usec, last_offsets, last_p0s);
     if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(state));
         !written) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", written.error().ToString().c_str());

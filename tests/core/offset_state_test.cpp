@@ -26,20 +26,26 @@ OffsetState GoodState() {
   OffsetState state;
   state.site_name = "Box store";
   state.written_usec = 1'765'000'000'123'456;
-  state.devices.push_back({kIntel,
-                           1'765'000'000'123'456,
-                           {
-                               Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided,
-                                      2612.123456789012, 345, OffsetSource::kLearned, false, 1.25),
-                               Offset("a0:b1:c2", SubBand::k2g4, RangingMode::kOneSided, 451.5, 60,
-                                      OffsetSource::kInitialised, true, 30.0),
-                               Offset("00:11:22", SubBand::k5gDfs, RangingMode::kTwoSided, -0.73,
-                                      12, OffsetSource::kRestored, false, 0.5),
-                           }});
-  state.devices.push_back({kQualcomm,
-                           1'764'000'000'000'000,
-                           {Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided, 2491.5,
-                                   1200, OffsetSource::kLearned, false, 0.75)}});
+  DeviceOffsets intel;
+  intel.device = kIntel;
+  intel.written_usec = 1'765'000'000'123'456;
+  intel.offsets = {
+      Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided, 2612.123456789012, 345,
+             OffsetSource::kLearned, false, 1.25),
+      Offset("a0:b1:c2", SubBand::k2g4, RangingMode::kOneSided, 451.5, 60,
+             OffsetSource::kInitialised, true, 30.0),
+      Offset("00:11:22", SubBand::k5gDfs, RangingMode::kTwoSided, -0.73, 12,
+             OffsetSource::kRestored, false, 0.5),
+  };
+  intel.rssi_p0 = {{"*", BandFamily::k5g, -22.375, 4.0, 100},
+                   {"ap-7", BandFamily::k2g4, -19.5, 0.75, 240}};
+  state.devices.push_back(intel);
+  DeviceOffsets qualcomm;
+  qualcomm.device = kQualcomm;
+  qualcomm.written_usec = 1'764'000'000'000'000;
+  qualcomm.offsets = {Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided, 2491.5, 1200,
+                             OffsetSource::kLearned, false, 0.75)};
+  state.devices.push_back(qualcomm);
   return state;
 }
 
@@ -68,6 +74,16 @@ TEST(OffsetStateTest, RoundTripsExactly) {
     EXPECT_EQ(parsed->devices[i].device, state.devices[i].device);
     EXPECT_EQ(parsed->devices[i].written_usec, state.devices[i].written_usec);
     ExpectSameOffsets(parsed->devices[i].offsets, state.devices[i].offsets);
+    const std::vector<StoredP0>& got = parsed->devices[i].rssi_p0;
+    const std::vector<StoredP0>& want = state.devices[i].rssi_p0;
+    ASSERT_EQ(got.size(), want.size());
+    for (size_t k = 0; k < want.size(); ++k) {
+      EXPECT_EQ(got[k].ap, want[k].ap);
+      EXPECT_EQ(got[k].family, want[k].family);
+      EXPECT_EQ(got[k].p0_dbm, want[k].p0_dbm);
+      EXPECT_EQ(got[k].sd_db, want[k].sd_db);
+      EXPECT_EQ(got[k].n, want[k].n);
+    }
   }
   EXPECT_EQ(OffsetStateToJson(*parsed), text);
 }
@@ -89,7 +105,7 @@ TEST(OffsetStateTest, EmptyListsAreValid) {
   auto parsed = ParseOffsetState(OffsetStateToJson(state), "s");
   ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
   EXPECT_TRUE(parsed->devices.empty());
-  state.devices.push_back({kIntel, 5, {}});
+  state.devices.push_back({kIntel, 5, {}, {}});
   parsed = ParseOffsetState(OffsetStateToJson(state), "s");
   ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
   ASSERT_EQ(parsed->devices.size(), 1u);
@@ -106,7 +122,7 @@ TEST(OffsetStateTest, FindsADevicesOffsets) {
   EXPECT_EQ(FindDeviceOffsets(state, ""), &state.devices[0]);
   state.devices[1].written_usec = state.devices[0].written_usec + 1;
   EXPECT_EQ(FindDeviceOffsets(state, ""), &state.devices[1]);
-  state.devices.push_back({"", 1, {}});
+  state.devices.push_back({"", 1, {}, {}});
   EXPECT_EQ(FindDeviceOffsets(state, "mt7921e 20230526"), &state.devices[2]);
   EXPECT_EQ(FindDeviceOffsets(state, ""), &state.devices[2]);
   EXPECT_EQ(FindDeviceOffsets(OffsetState{}, ""), nullptr);
@@ -128,6 +144,36 @@ TEST(OffsetStateTest, PutReplacesADevicesOffsetsAndKeepsTheOthers) {
   PutDeviceOffsets(state, "", 7, learned);
   ASSERT_EQ(state.devices.size(), 3u);
   EXPECT_EQ(state.devices[2].device, "");
+}
+
+// RSSI P0s are stored under the site's AP ids, so that an edited AP list does not give one AP's
+// P0 to another; an AP the site no longer has is dropped.
+TEST(OffsetStateTest, RssiP0sGoByTheSitesApIds) {
+  Site site;
+  site.aps.resize(3);
+  site.aps[0].id = "entrance";
+  site.aps[1].id = "ap-7";
+  site.aps[2].id = "garden";
+  const std::vector<LearnedP0> learned = {{-1, BandFamily::k5g, -22.375, 4.0, 100},
+                                          {1, BandFamily::k2g4, -19.5, 0.75, 240}};
+  const std::vector<StoredP0> stored = StoreP0s(site, learned);
+  ASSERT_EQ(stored.size(), 2u);
+  EXPECT_EQ(stored[0].ap, "*");
+  EXPECT_EQ(stored[1].ap, "ap-7");
+  EXPECT_EQ(stored[1].p0_dbm, -19.5);
+
+  Site edited = site;
+  edited.aps.erase(edited.aps.begin());  // ap-7 is now index 0
+  std::vector<LearnedP0> restored = RestorableP0s(edited, stored);
+  ASSERT_EQ(restored.size(), 2u);
+  EXPECT_EQ(restored[0].ap_index, -1);
+  EXPECT_EQ(restored[1].ap_index, 0);
+  EXPECT_EQ(restored[1].family, BandFamily::k2g4);
+  EXPECT_EQ(restored[1].n, 240u);
+  edited.aps.erase(edited.aps.begin());
+  restored = RestorableP0s(edited, stored);
+  ASSERT_EQ(restored.size(), 1u);
+  EXPECT_EQ(restored[0].ap_index, -1);
 }
 
 TEST(OffsetStateTest, PutForgetsTheLeastRecentlyWrittenDevicesBeyondTheLimit) {
@@ -284,6 +330,24 @@ TEST(OffsetStateTest, RejectsNumbersOutOfRange) {
                  {"written_usec", ">= 0"});
   ExpectRejected(Edited("1.25", "1e999"), {"not JSON", "overflow"});  // not a finite double
   ExpectRejected(Edited("1.25", "\"1.25\""), {"devices[0].offsets[0].sd_m", "number"});
+}
+
+TEST(OffsetStateTest, RejectsBadRssiP0s) {
+  ExpectRejected(Edited("\"ap\": \"ap-7\"", "\"ap\": \"\""),
+                 {"devices[0].rssi_p0[1].ap", "site AP id"});
+  ExpectRejected(Edited("\"band\": \"2.4GHz\"", "\"band\": \"2g4\""),
+                 {"devices[0].rssi_p0[1].band", "not a band family"});
+  ExpectRejected(Edited("-19.5", "45.0"), {"devices[0].rssi_p0[1].p0_dbm", "-120..30"});
+  ExpectRejected(Edited("\"sd_db\": 0.75", "\"sd_db\": -1"),
+                 {"devices[0].rssi_p0[1].sd_db", "0..100"});
+  ExpectRejected(Edited("\"n\": 240", "\"n\": -2"), {"devices[0].rssi_p0[1].n", ">= 0"});
+  ExpectRejected(Edited("\"n\": 240", "\"n\": 240, \"x\": 1"),
+                 {"devices[0].rssi_p0[1].x", "unknown"});
+  ExpectRejected(Edited("\"rssi_p0\": [", "\"rssi_p0\": 5, \"z\": ["),
+                 {"devices[0].rssi_p0", "array"});
+  ExpectRejected(Edited("\"ap\": \"ap-7\",\n     \"band\": \"2.4GHz\"",
+                        "\"ap\": \"*\",\n     \"band\": \"5GHz\""),
+                 {"devices[0].rssi_p0[1]", "duplicate of devices[0].rssi_p0[0]", "* 5GHz"});
 }
 
 TEST(OffsetStateTest, RejectsDuplicateKeysAndDevices) {

@@ -111,6 +111,50 @@ TEST_F(RssiCalibrationTest, FromFixesEachApConvergesFromABadStartInBoundedSteps)
   EXPECT_LE(largest_step, options.max_step_db + 1e-9);
 }
 
+// P0s learned by an earlier run are used at once, without collecting the band's first levels, and
+// what a run learned and restored is learned on as if it had never stopped.
+TEST_F(RssiCalibrationTest, RestoredP0sAreUsedAtOnceAndGoOnLearning) {
+  RssiCalibrationOptions options;
+  RssiCalibrator first(site_, map_, model_, options);
+  Rng rng(7);
+  double t = 0.0;
+  for (int scan = 0; scan < 600; ++scan, t += 3.0) {
+    const Eigen::Vector2d p = RandomPoint(rng);
+    first.Observe(t, Scan(p, rng), FixAt(p, t - 0.25));
+  }
+  const std::vector<LearnedP0> saved = first.Learned();
+  ASSERT_EQ(saved.size(), 13u);  // the band's and the twelve APs'
+
+  RssiCalibrator restarted(site_, map_, model_, options);
+  EXPECT_FALSE(restarted.P0(3, BandFamily::k5g).has_value());
+  restarted.Restore(saved);
+  for (int ap = 0; ap < 12; ++ap) {
+    const auto p0 = restarted.P0(ap, BandFamily::k5g);
+    ASSERT_TRUE(p0.has_value()) << "ap " << ap;
+    EXPECT_EQ(p0->p0_dbm, first.P0(ap, BandFamily::k5g)->p0_dbm);
+    EXPECT_EQ(p0->sd_db, first.P0(ap, BandFamily::k5g)->sd_db);
+  }
+  EXPECT_EQ(restarted.Learned().size(), saved.size());
+  EXPECT_FALSE(restarted.P0(3, BandFamily::k2g4).has_value());  // nothing restored there
+
+  // Only the band's common P0 restored: an AP without its own starts from it.
+  RssiCalibrator band_only(site_, map_, model_, options);
+  band_only.Restore({saved[0]});
+  ASSERT_TRUE(band_only.P0(5, BandFamily::k5g).has_value());
+  EXPECT_EQ(band_only.P0(5, BandFamily::k5g)->p0_dbm, saved[0].p0_dbm);
+  for (int scan = 0; scan < 300; ++scan, t += 3.0) {
+    const Eigen::Vector2d p = RandomPoint(rng);
+    band_only.Observe(t, Scan(p, rng), FixAt(p, t - 0.25));
+  }
+  EXPECT_NEAR(band_only.P0(5, BandFamily::k5g)->p0_dbm, TrueP0(5), 1.0);
+
+  RssiCalibrationOptions off;
+  off.enabled = false;
+  RssiCalibrator prior(site_, map_, model_, off);
+  prior.Restore(saved);
+  EXPECT_DOUBLE_EQ(prior.P0(0, BandFamily::k5g)->p0_dbm, -46.7);  // learning is off
+}
+
 TEST_F(RssiCalibrationTest, OutlierLevelsDoNotDragTheFit) {
   RssiCalibrator calibrator(site_, map_, model_, RssiCalibrationOptions{});
   Rng rng(11);

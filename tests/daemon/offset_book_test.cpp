@@ -135,6 +135,33 @@ TEST_F(OffsetBookTest, ADeviceChangeKeepsWhatWasLearnedForTheFormerAndRestoresTh
   EXPECT_EQ(InUse(kLow)->offset_m, 2611.75);
 }
 
+// A device's receiver has its own levels: RSSI P0s are kept per device as offsets are.
+TEST_F(OffsetBookTest, RssiP0sAreKeptPerDeviceToo) {
+  stored_.devices[0].rssi_p0 = {{"*", core::BandFamily::k5g, -25.5, 4.0, 100},
+                                {"b", core::BandFamily::k5g, -23.25, 0.75, 300},
+                                {"gone", core::BandFamily::k5g, -20.0, 0.5, 50}};
+  OffsetBook book(stored_, "offsets.json");
+  const OffsetBook::Change change = book.Sync(std::string(kIntel), *pipeline_, 100);
+  ASSERT_EQ(change.infos.size(), 1u);
+  EXPECT_NE(change.infos[0].find("), and 2 RSSI P0s"), std::string::npos) << change.infos[0];
+  std::vector<core::LearnedP0> p0s = pipeline_->RssiP0s();
+  ASSERT_EQ(p0s.size(), 2u);  // the site has no AP "gone"
+  EXPECT_EQ(p0s[0].ap_index, -1);
+  EXPECT_EQ(p0s[0].p0_dbm, -25.5);
+  EXPECT_EQ(p0s[1].ap_index, 1);
+  EXPECT_EQ(p0s[1].p0_dbm, -23.25);
+
+  book.Sync(std::string(kQualcomm), *pipeline_, 200);
+  EXPECT_TRUE(pipeline_->RssiP0s().empty());
+  const core::OffsetState saved = book.ToSave(*pipeline_, 300);
+  const core::DeviceOffsets* intel = Saved(saved, kIntel);
+  ASSERT_NE(intel, nullptr);
+  ASSERT_EQ(intel->rssi_p0.size(), 2u);
+  EXPECT_EQ(intel->rssi_p0[1].ap, "b");
+  EXPECT_EQ(intel->rssi_p0[1].p0_dbm, -23.25);
+  EXPECT_TRUE(Saved(saved, kQualcomm)->rssi_p0.empty());
+}
+
 TEST_F(OffsetBookTest, ANewDeviceLearnsFromNothingAndTheOthersAreKept) {
   OffsetBook book(stored_, "offsets.json");
   const OffsetBook::Change change = book.Sync(std::string("mt7921e 20230526"), *pipeline_, 100);
@@ -155,7 +182,7 @@ TEST_F(OffsetBookTest, ANewDeviceLearnsFromNothingAndTheOthersAreKept) {
 // A version-1 file's offsets (device unknown) become the first known device's; a driver that does
 // not say its name is taken for whichever device is known, before or after.
 TEST_F(OffsetBookTest, AnUnknownDeviceIsTakenForTheKnownOne) {
-  core::OffsetState version1{"Box store", 5, {{"", 5, {Learned(kLow, 2600.5)}}}};
+  core::OffsetState version1{"Box store", 5, {{"", 5, {Learned(kLow, 2600.5)}, {}}}};
   OffsetBook book(version1, "offsets.json");
   OffsetBook::Change change = book.Sync(std::string(kIntel), *pipeline_, 100);
   ASSERT_EQ(change.infos.size(), 1u);

@@ -254,6 +254,34 @@ class OffsetsStateTest(unittest.TestCase):
         for k in stale_keys:
             self.assertLess(abs(saved[k]["offset_m"] - self.true_offsets[k]), 30.0, saved[k])
 
+    def test_rssi_levels_learned_without_ftm_come_back_too(self):
+        # Without FTM the scans' levels are all there is: the band's level at 1 m (P0) is learned
+        # from them, kept with the device's offsets, and used from the first scan after a restart.
+        with open(self.config, "w") as f:
+            f.write("[Ranging]\nFtm=no\n[Calibration]\nSaveIntervalSec=1\n")
+        daemon = self.start(LEARN_SPEED)
+        deadline = time.monotonic() + 60
+        while True:
+            state = (harness.read_json(self.state_file) if os.path.exists(self.state_file)
+                     else {"devices": []})
+            p0s = [p for d in state["devices"] for p in d["rssi_p0"]]
+            if any(p["ap"] == "*" for p in p0s):
+                break
+            if time.monotonic() > deadline:
+                self.fail(f"no RSSI P0 saved within 60 s: {daemon.read_log()}")
+            time.sleep(0.5)
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        state = harness.read_json(self.state_file)
+        self.assertEqual([d["device"] for d in state["devices"]], ["rttloc sim"])
+        p0s = state["devices"][0]["rssi_p0"]
+        for p in p0s:
+            self.assertIn(p["band"], ("2.4GHz", "5GHz"), p)
+            self.assertGreater(p["p0_dbm"], -35.0, p)  # learned: the priors are -40 and -46.7 dBm
+        restarted = self.start(1)
+        self.assertIn(f"restored 0 learned offsets from {self.state_file} (Wi-Fi device "
+                      f"'rttloc sim'), and {len(p0s)} RSSI P0s", restarted.read_log())
+        self.assertEqual(restarted.stop(), 0, restarted.read_log())
+
     def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):
         good = json.dumps({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
                            "written_usec": 1, "offsets": [
@@ -337,9 +365,10 @@ class OffsetsStateTest(unittest.TestCase):
         with open(self.state_file, "w") as f:
             json.dump({"format": "rttloc-offsets", "version": 3, "site": self.site_name,
                        "written_usec": 1, "devices": [
-                           {"device": "rttloc sim", "written_usec": 1, "offsets": [entry]},
+                           {"device": "rttloc sim", "written_usec": 1, "offsets": [entry],
+                            "rssi_p0": []},
                            {"device": "iwlwifi 72.daa05125.0", "written_usec": 1,
-                            "offsets": [entry]}]}, f)
+                            "offsets": [entry], "rssi_p0": []}]}, f)
         daemon = self.start(1)
         self.assertEqual([r["source"] for r in offsets(self.bus) if key(r) == key(entry)],
                          ["restored"])
