@@ -10,6 +10,13 @@ namespace {
 
 constexpr double kDistanceBinM = 1.0;
 constexpr double kP0SearchLowDbm = -90.0, kP0SearchHighDbm = 10.0;
+// The floor mixture's refits: a 0.5 dB grid 20 dB either side of the band's first P0, and about
+// 70 scans of levels (a store's scan hears 40-45), several minutes, so that one start's place does
+// not decide.
+constexpr double kFloorGridStepDb = 0.5, kFloorGridReachDb = 20.0;
+constexpr size_t kFloorGridSize =
+    static_cast<size_t>(2.0 * kFloorGridReachDb / kFloorGridStepDb) + 1;
+constexpr size_t kFloorWindowLevels = 3000;
 
 // P(N(mean, sd^2) >= threshold).
 double Above(double threshold, double mean, double sd) {
@@ -61,6 +68,71 @@ const std::vector<double>& RssiCalibrator::DistanceWeights(int ap_index) {
   return weights;
 }
 
+const RssiCalibrator::ApFloor& RssiCalibrator::FloorOf(int ap_index) {
+  auto [it, inserted] = floors_.try_emplace(ap_index);
+  if (!inserted) return it->second;
+  ApFloor& floor = it->second;
+  const std::vector<double>& ws = DistanceWeights(ap_index);
+  for (size_t b = 0; b < ws.size(); ++b) {
+    if (ws[b] <= 0.0) continue;
+    floor.loss_db.push_back(-RssiMeanDbm(0.0, model_->params().exponent,
+                                         (static_cast<double>(b) + 0.5) * kDistanceBinM));
+    floor.weight.push_back(ws[b]);
+  }
+  return floor;
+}
+
+void RssiCalibrator::StartFloorLearning(BandState& band) {
+  band.floor_nll.assign(kFloorGridSize, 0.0);
+  band.floor_low_dbm = *band.p0_dbm - kFloorGridReachDb;
+}
+
+void RssiCalibrator::AddToFloor(BandState& band, const Sample& sample, double sign) {
+  const ApFloor& floor = FloorOf(sample.ap_index);
+  for (size_t k = 0; k < kFloorGridSize; ++k) {
+    const double p = band.floor_low_dbm + static_cast<double>(k) * kFloorGridStepDb;
+    double density = 0.0;
+    for (size_t b = 0; b < floor.weight.size(); ++b) {
+      density +=
+          floor.weight[b] * model_->DensityAroundMean(sample.level_dbm, p - floor.loss_db[b]);
+    }
+    band.floor_nll[k] -= sign * std::log(std::max(density, 1e-300));
+  }
+  size_t& count = band.floor_levels_of_ap[sample.ap_index];
+  count = sign > 0 ? count + 1 : count - 1;
+  if (sign > 0) {
+    band.floor_window.push_back(sample);
+    band.weakest_dbm = std::min(band.weakest_dbm, sample.level_dbm);
+  }
+}
+
+// The marginal likelihood of Initialise's floor branch over the window, censoring included, at
+// the grid's P0s; the common P0 steps towards its maximum by at most `max_step_db`.
+void RssiCalibrator::RefitFromFloor(BandState& band) {
+  const double sd = model_->params().shadow_sd_db;
+  const double w = model_->params().outlier_weight;
+  std::vector<double> total = band.floor_nll;
+  for (const auto& [ap_index, count] : band.floor_levels_of_ap) {
+    if (count == 0) continue;
+    const ApFloor& floor = FloorOf(ap_index);
+    for (size_t k = 0; k < kFloorGridSize; ++k) {
+      const double p = band.floor_low_dbm + static_cast<double>(k) * kFloorGridStepDb;
+      double heard = 0.0;
+      for (size_t b = 0; b < floor.weight.size(); ++b) {
+        heard +=
+            floor.weight[b] * ((1.0 - w) * Above(band.weakest_dbm, p - floor.loss_db[b], sd) + w);
+      }
+      total[k] += static_cast<double>(count) * std::log(std::max(heard, 1e-300));
+    }
+  }
+  const size_t best =
+      static_cast<size_t>(std::min_element(total.begin(), total.end()) - total.begin());
+  const double best_dbm = band.floor_low_dbm + static_cast<double>(best) * kFloorGridStepDb;
+  *band.p0_dbm += std::clamp(best_dbm - *band.p0_dbm, -options_.max_step_db, options_.max_step_db);
+  band.n += band.since_floor_refit;
+  band.since_floor_refit = 0;
+}
+
 void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
   size_t with_fix = 0;
   double weakest_dbm = 0.0;
@@ -70,7 +142,6 @@ void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
   }
   const RssiModel& model = *model_;
   const double sd = model.params().shadow_sd_db;
-  const double exponent = model.params().exponent;
   const double w = model.params().outlier_weight;
   double p0 = 0.0;
   if (2 * with_fix >= band.samples.size()) {
@@ -87,24 +158,12 @@ void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
   } else {
     // Per AP heard: its free floor's distance bins as path losses 10 n log10 d (mu(d) = P0 minus
     // that), with their weights, so the scan below computes no logarithm per bin and P0.
-    struct ApFloor {
-      std::vector<double> loss_db, weight;
-    };
     std::map<int, size_t> floor_of_ap;
-    std::vector<ApFloor> floors;
+    std::vector<const ApFloor*> floors;
     std::vector<size_t> floor_of_sample;
     for (const Sample& sample : band.samples) {
       auto [it, inserted] = floor_of_ap.try_emplace(sample.ap_index, floors.size());
-      if (inserted) {
-        ApFloor& floor = floors.emplace_back();
-        const std::vector<double>& ws = DistanceWeights(sample.ap_index);
-        for (size_t b = 0; b < ws.size(); ++b) {
-          if (ws[b] <= 0.0) continue;
-          floor.loss_db.push_back(
-              -RssiMeanDbm(0.0, exponent, (static_cast<double>(b) + 0.5) * kDistanceBinM));
-          floor.weight.push_back(ws[b]);
-        }
-      }
+      if (inserted) floors.push_back(&FloorOf(sample.ap_index));
       floor_of_sample.push_back(it->second);
     }
     std::vector<double> heard(floors.size());  // per AP: P(level >= weakest)
@@ -112,14 +171,14 @@ void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
         [&](double p) {
           for (size_t a = 0; a < floors.size(); ++a) {
             heard[a] = 0.0;
-            for (size_t b = 0; b < floors[a].weight.size(); ++b) {
-              heard[a] += floors[a].weight[b] *
-                          ((1.0 - w) * Above(weakest_dbm, p - floors[a].loss_db[b], sd) + w);
+            for (size_t b = 0; b < floors[a]->weight.size(); ++b) {
+              heard[a] += floors[a]->weight[b] *
+                          ((1.0 - w) * Above(weakest_dbm, p - floors[a]->loss_db[b], sd) + w);
             }
           }
           double total = 0.0;
           for (size_t i = 0; i < band.samples.size(); ++i) {
-            const ApFloor& floor = floors[floor_of_sample[i]];
+            const ApFloor& floor = *floors[floor_of_sample[i]];
             double density = 0.0;
             for (size_t b = 0; b < floor.weight.size(); ++b) {
               density += floor.weight[b] *
@@ -134,6 +193,11 @@ void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
   }
   band.p0_dbm = p0;
   band.n = band.samples.size();
+  if (2 * with_fix < band.samples.size()) {
+    StartFloorLearning(band);
+    band.weakest_dbm = weakest_dbm;
+    for (const Sample& sample : band.samples) AddToFloor(band, sample, 1.0);
+  }
   // The APs' own learning starts from the common P0 with the samples that have distances.
   for (const Sample& sample : band.samples) {
     if (sample.distance_m < 0.0) continue;
@@ -188,7 +252,17 @@ void RssiCalibrator::Observe(double t_s, const std::vector<RssiLevel>& levels,
       if (band.samples.size() >= options_.init_samples) Initialise(level.family, band);
       continue;
     }
-    if (!confident) continue;
+    if (!confident) {
+      if (band.floor_nll.empty()) continue;  // initialised from fixes: they teach it
+      AddToFloor(band, sample, 1.0);
+      while (band.floor_window.size() > kFloorWindowLevels) {
+        const Sample dropped = band.floor_window.front();
+        band.floor_window.pop_front();
+        AddToFloor(band, dropped, -1.0);
+      }
+      if (++band.since_floor_refit >= options_.init_samples) RefitFromFloor(band);
+      continue;
+    }
     ApState& state = aps_[{level.ap_index, level.family}];
     if (state.learned.ap_index < 0) {
       state.learned = {level.ap_index, level.family, *band.p0_dbm, options_.ap_prior_sd_db, 0};
@@ -217,6 +291,8 @@ void RssiCalibrator::Restore(const std::vector<LearnedP0>& p0s) {
       band.p0_dbm = p0.p0_dbm;
       band.n = p0.n;
       band.samples.clear();
+      // It goes on learning from the levels that come without confident fixes.
+      StartFloorLearning(band);
       continue;
     }
     ApState& state = aps_[{p0.ap_index, p0.family}];

@@ -11,7 +11,10 @@
 //       p(L | P0) = sum_d w_a(d) p(L | d, P0) / sum_d w_a(d) P(L >= L_min | d, P0),
 //     w_a the distribution of distances from the free cells to AP a and L_min the weakest level
 //     heard (scans do not report what they cannot hear: the denominator is that censoring). Until
-//     then the band's levels are not used (the prior P0 can be 20 dB off).
+//     then the band's levels are not used (the prior P0 can be 20 dB off). A P0 so found (or
+//     restored) goes on learning from the same marginal likelihood over the last 3000 levels
+//     that come without a confident fix, every `init_samples` of them, by at most `max_step_db`:
+//     the first levels' place no longer decides, and the filter's own fixes never teach it.
 //  2. Per (AP, band family), EM with the filter's estimate as the truth: levels that arrive
 //     while the previous fix is confident (at most `max_fix_accuracy_m`) become (level, distance)
 //     samples; every `refit_every` samples the AP's P0 moves towards the maximum a posteriori P0
@@ -97,7 +100,25 @@ class RssiCalibrator {
     std::vector<Sample> samples;  // until initialised
     std::optional<double> p0_dbm;
     size_t n = 0;
+    // Without confident fixes the common P0 goes on learning from the floor mixture: the last
+    // kFloorWindowLevels levels, their summed -log density per P0 of a fixed grid (updated as
+    // levels come and go, so a refit costs no pass over the window), how many each AP has, and
+    // the weakest level heard (the censoring threshold).
+    std::deque<Sample> floor_window;
+    std::vector<double> floor_nll;  // empty: it learns from fixes, not from the floor
+    double floor_low_dbm = 0.0;     // the grid's first P0
+    std::map<int, size_t> floor_levels_of_ap;
+    double weakest_dbm = 0.0;
+    size_t since_floor_refit = 0;
   };
+  // A level's marginal density over the free floor of its AP, per P0 of the grid.
+  struct ApFloor {
+    std::vector<double> loss_db, weight;  // per distance bin with free cells: 10 n log10 d
+  };
+  const ApFloor& FloorOf(int ap_index);
+  void StartFloorLearning(BandState& band);
+  void AddToFloor(BandState& band, const Sample& sample, double sign);
+  void RefitFromFloor(BandState& band);
   struct ApState {
     LearnedP0 learned;
     std::deque<Sample> samples;
@@ -114,6 +135,7 @@ class RssiCalibrator {
   std::map<BandFamily, BandState> bands_;
   std::map<std::pair<int, BandFamily>, ApState> aps_;
   std::map<int, std::vector<double>> weights_;
+  std::map<int, ApFloor> floors_;
 };
 
 }  // namespace rttloc::core

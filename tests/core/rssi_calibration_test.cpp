@@ -178,13 +178,24 @@ TEST_F(RssiCalibrationTest, WithoutFixesTheFloorMixtureFindsTheBandsLevel) {
   const auto p0 = calibrator.P0(5, BandFamily::k5g);
   ASSERT_TRUE(p0.has_value());
   EXPECT_NEAR(p0->p0_dbm, MeanTrueP0(), 2.5);
-  // Without confident fixes nothing moves afterwards: RSSI alone cannot run away with itself.
-  const double before = p0->p0_dbm;
+  // Without confident fixes the band's P0 goes on learning from the floor mixture alone, never
+  // from the filter's own fixes (RSSI alone cannot run away with itself), in bounded steps, and
+  // more levels bring it nearer. The APs' own P0s are not learned.
+  double previous = p0->p0_dbm;
+  double largest_step = 0.0;
   for (int scan = 0; scan < 200; ++scan, t += 3.0) {
     const Eigen::Vector2d p = RandomPoint(rng);
     calibrator.Observe(t, Scan(p, rng), FixAt(p, t - 0.25, 12.0));  // not confident
+    const double now = calibrator.P0(5, BandFamily::k5g)->p0_dbm;
+    largest_step = std::max(largest_step, std::fabs(now - previous));
+    previous = now;
   }
-  EXPECT_DOUBLE_EQ(calibrator.P0(5, BandFamily::k5g)->p0_dbm, before);
+  EXPECT_LE(largest_step, RssiCalibrationOptions{}.max_step_db + 1e-9);
+  EXPECT_NEAR(calibrator.P0(5, BandFamily::k5g)->p0_dbm, MeanTrueP0(), 1.0);
+  const std::vector<LearnedP0> learned = calibrator.Learned();
+  ASSERT_EQ(learned.size(), 1u);  // the band's only
+  EXPECT_GT(learned[0].n, 2000u);
+  EXPECT_EQ(calibrator.P0(3, BandFamily::k5g)->p0_dbm, learned[0].p0_dbm);
 }
 
 // Without fixes the band's P0 maximises the levels' likelihood with the device anywhere on the
