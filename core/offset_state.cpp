@@ -1,7 +1,6 @@
 #include "core/offset_state.h"
 
 #include <algorithm>
-#include <cmath>
 #include <map>
 
 #include "core/json_reader.h"
@@ -43,6 +42,24 @@ Result<Json> ParseDocument(std::string_view text, const std::string& source) {
   }
 }
 
+// `reader`'s number `key` within [low, high] (`range`, in `unit`), or an error naming `what`.
+Result<double> NumberWithin(JsonObjectReader& reader, const std::string& path, const char* key,
+                            const char* what, double low, double high, const char* range,
+                            const char* unit) {
+  RTTLOC_ASSIGN_OR_RETURN(double value, reader.RequiredNumber(key));
+  if (value < low || value > high) {
+    return JsonError(path + "." + key, std::string(what) + " " + std::to_string(value) + " " +
+                                           unit + " is outside " + range + " " + unit);
+  }
+  return value;
+}
+
+Result<size_t> Count(JsonObjectReader& reader, const std::string& path, const char* key) {
+  RTTLOC_ASSIGN_OR_RETURN(int64_t n, reader.RequiredInt(key));
+  if (n < 0) return JsonError(path + "." + key, "want a count >= 0, got " + std::to_string(n));
+  return static_cast<size_t>(n);
+}
+
 Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path) {
   RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(value, path));
   LearnedOffset offset;
@@ -59,24 +76,19 @@ Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path) {
   if (!parsed_mode) return JsonError(path + ".mode", parsed_mode.error().message);
   offset.key.mode = *parsed_mode;
 
-  RTTLOC_ASSIGN_OR_RETURN(offset.offset_m, reader.RequiredNumber("offset_m"));
   if (offset.key.mode == RangingMode::kOneSided) {
-    if (offset.offset_m < kStoredOneSidedMinM || offset.offset_m > kStoredOneSidedMaxM) {
-      return JsonError(path + ".offset_m", "one-sided offset " + std::to_string(offset.offset_m) +
-                                               " m is outside 0..3000 m");
-    }
-  } else if (std::fabs(offset.offset_m) > kStoredTwoSidedMaxAbsM) {
-    return JsonError(path + ".offset_m", "two-sided offset " + std::to_string(offset.offset_m) +
-                                             " m is outside -100..100 m");
+    RTTLOC_ASSIGN_OR_RETURN(offset.offset_m,
+                            NumberWithin(reader, path, "offset_m", "one-sided offset",
+                                         kStoredOneSidedMinM, kStoredOneSidedMaxM, "0..3000", "m"));
+  } else {
+    RTTLOC_ASSIGN_OR_RETURN(
+        offset.offset_m,
+        NumberWithin(reader, path, "offset_m", "two-sided offset", -kStoredTwoSidedMaxAbsM,
+                     kStoredTwoSidedMaxAbsM, "-100..100", "m"));
   }
-  RTTLOC_ASSIGN_OR_RETURN(offset.sd_m, reader.RequiredNumber("sd_m"));
-  if (offset.sd_m < 0.0 || offset.sd_m > kStoredMaxSdM) {
-    return JsonError(path + ".sd_m",
-                     "sd " + std::to_string(offset.sd_m) + " m is outside 0..1000 m");
-  }
-  RTTLOC_ASSIGN_OR_RETURN(int64_t n, reader.RequiredInt("n"));
-  if (n < 0) return JsonError(path + ".n", "want a count >= 0, got " + std::to_string(n));
-  offset.n = static_cast<size_t>(n);
+  RTTLOC_ASSIGN_OR_RETURN(
+      offset.sd_m, NumberWithin(reader, path, "sd_m", "sd", 0.0, kStoredMaxSdM, "0..1000", "m"));
+  RTTLOC_ASSIGN_OR_RETURN(offset.n, Count(reader, path, "n"));
   RTTLOC_ASSIGN_OR_RETURN(std::string source, reader.RequiredString("source"));
   auto parsed_source = ParseOffsetSource(source);
   if (!parsed_source) return JsonError(path + ".source", parsed_source.error().message);
@@ -129,19 +141,11 @@ Result<StoredP0> ParseP0(const Json& value, const std::string& path) {
   auto family = ParseBandFamily(band);
   if (!family) return JsonError(path + ".band", family.error().message);
   p0.family = *family;
-  RTTLOC_ASSIGN_OR_RETURN(p0.p0_dbm, reader.RequiredNumber("p0_dbm"));
-  if (p0.p0_dbm < kStoredMinP0Dbm || p0.p0_dbm > kStoredMaxP0Dbm) {
-    return JsonError(path + ".p0_dbm",
-                     "P0 " + std::to_string(p0.p0_dbm) + " dBm is outside -120..30 dBm");
-  }
-  RTTLOC_ASSIGN_OR_RETURN(p0.sd_db, reader.RequiredNumber("sd_db"));
-  if (p0.sd_db < 0.0 || p0.sd_db > kStoredMaxP0SdDb) {
-    return JsonError(path + ".sd_db",
-                     "sd " + std::to_string(p0.sd_db) + " dB is outside 0..100 dB");
-  }
-  RTTLOC_ASSIGN_OR_RETURN(int64_t n, reader.RequiredInt("n"));
-  if (n < 0) return JsonError(path + ".n", "want a count >= 0, got " + std::to_string(n));
-  p0.n = static_cast<size_t>(n);
+  RTTLOC_ASSIGN_OR_RETURN(p0.p0_dbm, NumberWithin(reader, path, "p0_dbm", "P0", kStoredMinP0Dbm,
+                                                  kStoredMaxP0Dbm, "-120..30", "dBm"));
+  RTTLOC_ASSIGN_OR_RETURN(
+      p0.sd_db, NumberWithin(reader, path, "sd_db", "sd", 0.0, kStoredMaxP0SdDb, "0..100", "dB"));
+  RTTLOC_ASSIGN_OR_RETURN(p0.n, Count(reader, path, "n"));
   RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
   return p0;
 }
