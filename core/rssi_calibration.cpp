@@ -85,6 +85,10 @@ const RssiCalibrator::ApFloor& RssiCalibrator::FloorOf(int ap_index) {
 void RssiCalibrator::StartFloorLearning(BandState& band) {
   band.floor_nll.assign(kFloorGridSize, 0.0);
   band.floor_low_dbm = *band.p0_dbm - kFloorGridReachDb;
+  band.floor_window.clear();
+  band.floor_levels_of_ap.clear();
+  band.weakest_dbm = 0.0;
+  band.since_floor_refit = 0;
 }
 
 void RssiCalibrator::AddToFloor(BandState& band, const Sample& sample, double sign) {
