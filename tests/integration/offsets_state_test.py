@@ -105,7 +105,9 @@ class OffsetsStateTest(unittest.TestCase):
         while True:
             if os.path.exists(self.state_file):
                 state = harness.read_json(self.state_file)
-                if want_keys <= {key(e) for e in device_offsets(state)}:
+                # A file the test wrote in an older version stays until the first save.
+                if (state.get("version") == 3
+                        and want_keys <= {key(e) for e in device_offsets(state)}):
                     return state
             if time.monotonic() > deadline:
                 self.fail(f"{self.state_file} never held {want_keys}")
