@@ -70,9 +70,8 @@ std::string Format(const char* format, double value) {
 
 std::string DefaultConfigPath() {
   // systemd's ConfigurationDirectory= sets this (a colon-separated list if there are several).
-  if (const char* dirs = std::getenv("CONFIGURATION_DIRECTORY"); dirs && *dirs) {
-    std::string first(dirs);
-    first = first.substr(0, first.find(':'));
+  if (const std::string first = FirstDirectory(std::getenv("CONFIGURATION_DIRECTORY"));
+      !first.empty()) {
     return first + "/rttlocd.conf";
   }
   return std::string(RTTLOC_SYSCONFDIR) + "/rttloc/rttlocd.conf";

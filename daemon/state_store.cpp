@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <string_view>
 
 #include "core/file_io.h"
 #include "core/offset_state.h"
@@ -87,11 +88,15 @@ Result<void> WriteFileAtomically(const std::filesystem::path& path, std::string_
   return core::Ok();
 }
 
+std::string FirstDirectory(const char* directories) {
+  if (directories == nullptr) return {};
+  const std::string_view list(directories);
+  return std::string(list.substr(0, list.find(':')));
+}
+
 std::filesystem::path OffsetStatePath(const DaemonOptions& options, const char* state_directory) {
   if (!options.state_file.empty()) return options.state_file;
-  if (state_directory == nullptr || *state_directory == '\0') return {};
-  std::string first(state_directory);
-  first = first.substr(0, first.find(':'));
+  const std::string first = FirstDirectory(state_directory);
   if (first.empty()) return {};
   return std::filesystem::path(first) / "offsets.json";
 }

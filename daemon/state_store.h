@@ -20,6 +20,10 @@ namespace rttloc::daemon {
 // folder. On failure `path` is untouched and the temporary file removed.
 core::Result<void> WriteFileAtomically(const std::filesystem::path& path, std::string_view text);
 
+// The first folder of a systemd directory variable's value ($STATE_DIRECTORY,
+// $CONFIGURATION_DIRECTORY: a colon-separated list when the unit names several); empty when unset.
+std::string FirstDirectory(const char* directories);
+
 // Where the offsets live: [Calibration] StateFile= when set, else offsets.json in systemd's
 // StateDirectory= (`state_directory`: the value of $STATE_DIRECTORY, a colon-separated list, the
 // first taken), else nowhere (empty: nothing is persisted).

@@ -194,5 +194,13 @@ TEST(OffsetStatePathTest, ConfigThenStateDirectoryThenNowhere) {
   EXPECT_EQ(OffsetStatePath(options, "/var/lib/rttloc"), fs::path("/srv/offsets.json"));
 }
 
+TEST(FirstDirectoryTest, TheFirstOfSystemdsColonSeparatedList) {
+  EXPECT_EQ(FirstDirectory(nullptr), "");
+  EXPECT_EQ(FirstDirectory(""), "");
+  EXPECT_EQ(FirstDirectory("/etc/rttloc"), "/etc/rttloc");
+  EXPECT_EQ(FirstDirectory("/etc/rttloc:/etc/other"), "/etc/rttloc");
+  EXPECT_EQ(FirstDirectory(":/etc/other"), "");
+}
+
 }  // namespace
 }  // namespace rttloc::daemon
