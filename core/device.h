@@ -64,6 +64,15 @@ struct RadioHealth {
   std::string reason;  // empty when available
 };
 
+// What one-sided offsets depend on besides the APs: the driver and firmware of the interface a
+// radio ranges with.
+struct DeviceIdentity {
+  std::string name;        // "iwlwifi 72.daa05125.0"; empty when they cannot be read
+  std::string unreadable;  // why `name` is empty ("ETHTOOL_GDRVINFO on wlan0: ..."), or empty
+
+  bool operator==(const DeviceIdentity&) const = default;
+};
+
 class DeviceRadio : public Radio {
  public:
   // Descriptors to watch for readability; may change after OnReadable or Poll (the host re-reads).
@@ -72,10 +81,8 @@ class DeviceRadio : public Radio {
   virtual void OnReadable(int fd, double now_s) = 0;
   virtual std::vector<DeviceInfo> Devices() const = 0;
   virtual RadioHealth Health() const = 0;
-  // What one-sided offsets depend on besides the APs: the driver and firmware of the interface it
-  // ranges with ("iwlwifi 72.daa05125.0"). Empty when they cannot be read; nullopt until an
-  // interface is chosen.
-  virtual std::optional<std::string> Identity() const = 0;
+  // The identity of the interface it ranges with; nullopt until one is chosen.
+  virtual std::optional<DeviceIdentity> Identity() const = 0;
 };
 
 }  // namespace rttloc::core

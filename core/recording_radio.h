@@ -39,8 +39,8 @@ class RecordingRadio final : public DeviceRadio {
     return device_ ? device_->Devices() : std::vector<DeviceInfo>{};
   }
   RadioHealth Health() const override { return device_ ? device_->Health() : RadioHealth{}; }
-  std::optional<std::string> Identity() const override {
-    return device_ ? device_->Identity() : std::optional<std::string>(std::string());
+  std::optional<DeviceIdentity> Identity() const override {
+    return device_ ? device_->Identity() : std::optional<DeviceIdentity>(DeviceIdentity{});
   }
 
   size_t events_written() const { return written_; }

@@ -118,10 +118,10 @@ void Backend::MakeReplayRadio() {
   radio_ = std::make_unique<core::ReplayRadio>(std::move(round));
 }
 
-std::optional<std::string> Backend::DeviceIdentity() const {
+std::optional<core::DeviceIdentity> Backend::DeviceIdentity() const {
   if (device_) return device_->Identity();
-  if (!replay_) return std::string("rttloc sim");
-  return std::string();
+  if (!replay_) return core::DeviceIdentity{"rttloc sim", ""};
+  return core::DeviceIdentity{"", "a recording does not say which Wi-Fi device it was"};
 }
 
 void Backend::StartNextLoop() {

@@ -48,7 +48,7 @@ class Backend {
   // The Wi-Fi device its ranges come from (core::DeviceRadio::Identity): nl80211's once an
   // interface is chosen (nullopt before), "rttloc sim" for the simulator, empty for a replay (the
   // recording does not say).
-  std::optional<std::string> DeviceIdentity() const;
+  std::optional<core::DeviceIdentity> DeviceIdentity() const;
 
   double ToBackend(double host_s) const {
     return backend_start_s_ + (host_s - host_start_s_) * speed_;

@@ -358,6 +358,7 @@ sd::ManagerInfo Daemon::ManagerState(double host_now_s) const {
   }
   const Engine& e = *engine_;
   info.georeferenced = e.pipeline->site().georef.has_value();
+  if (auto identity = e.backend->DeviceIdentity()) info.device_identity = identity->name;
   if (const core::DeviceRadio* device = e.backend->device()) {
     const core::RadioHealth health = device->Health();
     // Without FTM ([Ranging] Ftm=no) a NIC that cannot range still positions from its scans.
@@ -486,23 +487,26 @@ void Daemon::RestoreOffsets(const core::OffsetState* carried) {
 
 void Daemon::NoteDevice() {
   if (!engine_ || !engine_->backend->device()) return;
-  const std::optional<std::string> device = engine_->backend->DeviceIdentity();
+  const std::optional<core::DeviceIdentity> device = engine_->backend->DeviceIdentity();
   if (!device || device == logged_device_) return;
   logged_device_ = device;
-  if (device->empty()) {
+  if (device->name.empty()) {
     Log(LogLevel::kInfo,
-        "the Wi-Fi device's driver does not say its name and firmware (ETHTOOL_GDRVINFO): learned "
-        "offsets are not tied to a device");
+        "the Wi-Fi device's driver does not say its name and firmware (%s): learned offsets are "
+        "not tied to a device",
+        device->unreadable.c_str());
   } else {
-    Log(LogLevel::kInfo, "learned offsets are kept for Wi-Fi device '%s'", device->c_str());
+    Log(LogLevel::kInfo, "learned offsets are kept for Wi-Fi device '%s'", device->name.c_str());
   }
 }
 
 void Daemon::SyncOffsets() {
   if (!engine_ || !config_.pipeline.self_calibration.enabled) return;
   const bool known = offsets_.device().has_value();
-  const OffsetBook::Change change = offsets_.Sync(
-      engine_->backend->DeviceIdentity(), *engine_->pipeline, sd::ClockUsec(CLOCK_REALTIME));
+  std::optional<std::string> device;
+  if (auto identity = engine_->backend->DeviceIdentity()) device = identity->name;
+  const OffsetBook::Change change =
+      offsets_.Sync(device, *engine_->pipeline, sd::ClockUsec(CLOCK_REALTIME));
   for (const std::string& line : change.warnings) Log(LogLevel::kWarning, "%s", line.c_str());
   for (const std::string& line : change.infos) Log(LogLevel::kInfo, "%s", line.c_str());
   if (change.stored_changed) {

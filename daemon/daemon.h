@@ -110,7 +110,7 @@ class Daemon {
   std::filesystem::path state_path_;  // learned offsets; empty: not persisted
   std::string saved_offsets_;         // OffsetsFingerprint() when last read or written
   OffsetBook offsets_;  // every device's learned offsets; which one the pipeline holds
-  std::optional<std::string> logged_device_;
+  std::optional<core::DeviceIdentity> logged_device_;
   double next_save_s_ = 0.0;   // host clock
   bool save_failing_ = false;  // one warning per run of failures
   double last_error_log_s_ = -1e9;

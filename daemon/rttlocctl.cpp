@@ -276,6 +276,9 @@ int Status() {
   std::printf("  Backend:  %s\n", Text(manager, "Backend").c_str());
   std::printf("  Site:     %s%s\n", Text(manager, "SiteName").c_str(),
               Number(manager, "Georeferenced", 0) ? " (georeferenced)" : "");
+  if (const std::string identity = Text(manager, "DeviceIdentity"); !identity.empty()) {
+    std::printf("  Radio:    %s (learned offsets are kept for it)\n", identity.c_str());
+  }
   const auto objects = ManagedObjects(bus.get());
   std::map<std::string, int> states;
   int devices = 0;

@@ -163,7 +163,8 @@ void Nl80211Radio::SelectInterface(double now_s) {
     // Unreadable (a driver without ethtool support) leaves it empty: offsets are then not tied
     // to a device.
     auto info = factory_->ReadDriverInfo(iface_->name);
-    identity_ = info ? info->driver + " " + info->firmware : std::string();
+    identity_ = info ? core::DeviceIdentity{info->driver + " " + info->firmware, ""}
+                     : core::DeviceIdentity{"", info.error().message};
   }
   unavailable_reason_.clear();
   if (down_) {
@@ -198,7 +199,7 @@ void Nl80211Radio::LoseDevice(const std::string& reason, bool down, double now_s
   }
 }
 
-std::optional<std::string> Nl80211Radio::Identity() const {
+std::optional<core::DeviceIdentity> Nl80211Radio::Identity() const {
   if (!iface_) return std::nullopt;
   return identity_;
 }

@@ -71,7 +71,7 @@ class Nl80211Radio final : public core::DeviceRadio {
   void OnReadable(int fd, double now_s) override;
   std::vector<core::DeviceInfo> Devices() const override;
   core::RadioHealth Health() const override;
-  std::optional<std::string> Identity() const override;
+  std::optional<core::DeviceIdentity> Identity() const override;
 
   // For tools, logs and tests.
   const std::optional<InterfaceInfo>& Interface() const { return iface_; }
@@ -158,7 +158,7 @@ class Nl80211Radio final : public core::DeviceRadio {
   std::vector<InterfaceInfo> ifaces_;
   std::map<uint32_t, WiphyInfo> wiphys_;
   std::optional<InterfaceInfo> iface_;
-  std::string identity_;  // of iface_: "driver firmware", empty if unreadable
+  core::DeviceIdentity identity_;  // of iface_
   bool down_ = false;
   std::string unavailable_reason_;
   std::optional<double> next_reprobe_s_;

@@ -36,6 +36,7 @@ struct ManagerInfo {
   std::string backend;
   std::string site_name;
   bool georeferenced = false;
+  std::string device_identity;  // core::DeviceIdentity::name of the device it ranges with
 
   bool operator==(const ManagerInfo&) const = default;
 };

@@ -20,6 +20,7 @@
     <property name="Backend" type="s" access="read"/>
     <property name="SiteName" type="s" access="read"/>
     <property name="Georeferenced" type="b" access="read"/>
+    <property name="DeviceIdentity" type="s" access="read"/>
     <method name="GetPosition">
       <arg name="fix" type="a{sv}" direction="out"/>
     </method>

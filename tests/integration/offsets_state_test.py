@@ -116,6 +116,9 @@ class OffsetsStateTest(unittest.TestCase):
     def test_learned_offsets_come_back_after_kill_9(self):
         daemon = self.start(LEARN_SPEED)
         self.assertIn("no learned offsets yet", daemon.read_log())
+        status = harness.ctl(self.bus, "status")
+        self.assertEqual(status.returncode, 0, status.stderr)
+        self.assertIn("\n  Radio:    rttloc sim (learned offsets are kept for it)\n", status.stdout)
         rows = self.wait_for_learned_offsets(daemon, timeout=150)
         learned_keys = {key(r) for r in rows if r["source"] in LEARNED}
         self.wait_for_state_file(learned_keys)

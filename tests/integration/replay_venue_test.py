@@ -131,6 +131,16 @@ class ReplayVenueTest(unittest.TestCase):
                              timeout=20)
         self.assertEqual(result.returncode, 0, result.stderr)
         self.assertIn("'ranging'", result.stdout)
+        # A recording does not say which Wi-Fi device it was, and rttlocctl status says nothing.
+        result = harness.run(["gdbus", "call", "--address", self.bus.address, "--dest",
+                              harness.BUS_NAME, "--object-path", harness.ROOT, "--method",
+                              "org.freedesktop.DBus.Properties.Get", harness.MANAGER_IFACE,
+                              "DeviceIdentity"], timeout=20)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertEqual(result.stdout.strip(), "(<''>,)")
+        status = harness.ctl(self.bus, "status")
+        self.assertEqual(status.returncode, 0, status.stderr)
+        self.assertNotIn("Radio:", status.stdout)
 
     def test_python_dbus_sees_one_properties_changed_per_updated(self):
         self.assertGreater(len(self.updates), 20)

@@ -68,6 +68,8 @@ if have_daemon; then
     echo "INFO busctl: $dev FtmInitiator; MaxPeers; Bandwidths; RangingModes: $caps"
     sleep 25
     echo "INFO busctl: Manager.State $(prop /org/rttloc/Locator1 Manager State)"
+    identity=$(prop /org/rttloc/Locator1 Manager DeviceIdentity)
+    echo "INFO busctl: Manager.DeviceIdentity $identity"
     busctl --address="$bus" call org.rttloc.Locator1 /org/rttloc/Locator1 org.rttloc.Locator1.Manager GetPosition \
       >/tmp/position.txt 2>&1
     truth=$(grep '^truth ' /tmp/medium1.log | tail -1)
@@ -91,11 +93,13 @@ if have_daemon; then
     fi
     stop_daemon
     # The learned offsets are saved under the device they were learned with: ETHTOOL_GDRVINFO's
-    # driver and firmware, which cfg80211 answers for hwsim as for any Wi-Fi netdev.
+    # driver and firmware, which cfg80211 answers for hwsim as for any Wi-Fi netdev, and which
+    # the Manager publishes.
     device=$(grep '"device"' /tmp/state/offsets.json 2>/dev/null)
     echo "INFO offsets.json: ${device:-no device line} ($(grep -c '"oui"' /tmp/state/offsets.json 2>/dev/null) offsets)"
     grep "Wi-Fi device" /tmp/rttlocd.log | sed 's/^/INFO   rttlocd: /'
     if echo "$device" | grep -q '"device": "mac80211_hwsim ' &&
+       echo "$identity" | grep -q '^s "mac80211_hwsim ' &&
        grep -q "learned offsets are kept for Wi-Fi device 'mac80211_hwsim " /tmp/rttlocd.log; then
       pass "6.12 learned offsets are saved under the Wi-Fi device's driver and firmware"
     else

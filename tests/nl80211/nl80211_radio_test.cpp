@@ -494,7 +494,7 @@ TEST_F(Nl80211RadioTest, ARemovedInterfaceIsNoDeviceAndANewOneIsPickedUp) {
 }
 
 // The identity learned offsets are kept under: the chosen interface's driver and firmware, read
-// once when it is chosen; unknown before, empty when the driver does not say.
+// once when it is chosen; unknown before, empty when the driver does not say, and then why.
 TEST_F(Nl80211RadioTest, TheIdentityIsTheChosenInterfacesDriverAndFirmware) {
   SetUpKernel();
   auto interfaces = kernel_.interfaces;
@@ -505,7 +505,8 @@ TEST_F(Nl80211RadioTest, TheIdentityIsTheChosenInterfacesDriverAndFirmware) {
   kernel_.interfaces = interfaces;
   Events(now_ + 2.0);
   ASSERT_EQ(radio_->Health().availability, core::RadioAvailability::kAvailable);
-  EXPECT_EQ(radio_->Identity(), "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc");
+  EXPECT_EQ(radio_->Identity(),
+            (core::DeviceIdentity{"iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc", ""}));
   Scan();
   EXPECT_EQ(kernel_.driver_info_reads, 1);  // not on every scan
 
@@ -517,7 +518,7 @@ TEST_F(Nl80211RadioTest, TheIdentityIsTheChosenInterfacesDriverAndFirmware) {
   kernel_.Event(testing::InterfaceMessage(9, "wlan3", 2, "02:00:00:00:03:00"));
   Events(now_ + 0.1);
   ASSERT_EQ(radio_->Interface()->name, "wlan3");
-  EXPECT_EQ(radio_->Identity(), "");
+  EXPECT_EQ(radio_->Identity(), (core::DeviceIdentity{"", "ETHTOOL_GDRVINFO on wlan3: refused"}));
   EXPECT_EQ(kernel_.driver_info_reads, 2);
 }
 

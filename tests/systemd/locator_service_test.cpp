@@ -314,9 +314,19 @@ TEST_F(LocatorServiceTest, ManagerPropertiesAndOnlyTheChangedOnesAreSignalled) {
                              " Backend SiteName State StateReason");
   EXPECT_EQ(GetString(kRootPath, kManagerInterface, "State"), "degraded");
   EXPECT_EQ(GetString(kRootPath, kManagerInterface, "StateReason"), "no fix for 10 s");
+  EXPECT_EQ(GetString(kRootPath, kManagerInterface, "DeviceIdentity"), "");
   service_->SetManager(info);  // no change: no signal
   Pump();
   EXPECT_EQ(signals_.size(), 1u);
+
+  info.device_identity = "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc";  // the interface was chosen
+  service_->SetManager(info);
+  Pump();
+  ASSERT_EQ(signals_.size(), 2u);
+  EXPECT_EQ(signals_[1], std::string("PropertiesChanged ") + kRootPath + " " + kManagerInterface +
+                             " DeviceIdentity");
+  EXPECT_EQ(GetString(kRootPath, kManagerInterface, "DeviceIdentity"),
+            "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc");
 }
 
 TEST_F(LocatorServiceTest, GetPositionIsNoFixUntilTheFirstFix) {
