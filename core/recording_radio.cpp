@@ -13,6 +13,20 @@ RecordingRadio::RecordingRadio(Radio& inner, std::ostream& out,
 
 std::vector<RadioEvent> RecordingRadio::Poll(double now_s) {
   std::vector<RadioEvent> events = inner_.Poll(now_s);
+  const std::optional<DeviceIdentity> identity =
+      device_ ? device_->Identity() : std::optional<DeviceIdentity>();
+  if (identity && !identity->name.empty() && identity->name != written_device_) {
+    // Before this poll's events, which are the new device's.
+    double t_s = now_s;
+    for (const RadioEvent& event : events) {
+      t_s = std::min(t_s, std::visit([](const auto& e) { return e.t_s; }, event));
+    }
+    if (last_t_s_) t_s = std::max(t_s, *last_t_s_);
+    last_t_s_ = t_s;
+    writer_.Write(DeviceEvent{t_s, identity->name});
+    written_device_ = identity->name;
+    out_.flush();
+  }
   for (const RadioEvent& event : events) {
     // A replay is ordered by t: a range stamped with its (slightly earlier) measurement time
     // never goes before what was already written.

@@ -1,12 +1,14 @@
 // The recorder behind `rttlocd --record FILE`: a Radio that passes everything through to the one it
 // wraps and writes each scan and range event it reports in the replay format (DESIGN.md sec. 4),
 // so a real session becomes test data for `--backend replay` and `rttloc evaluate`. When the
-// wrapped radio is a DeviceRadio (nl80211), its descriptors, devices and health pass through too.
+// wrapped radio is a DeviceRadio (nl80211), its descriptors, devices and health pass through too,
+// and a device event goes before the events of each Wi-Fi device it chooses.
 #ifndef RTTLOC_CORE_RECORDING_RADIO_H_
 #define RTTLOC_CORE_RECORDING_RADIO_H_
 
 #include <optional>
 #include <ostream>
+#include <string>
 
 #include "core/device.h"
 #include "core/radio.h"
@@ -51,6 +53,7 @@ class RecordingRadio final : public DeviceRadio {
   std::ostream& out_;
   ReplayWriter writer_;
   std::optional<double> last_t_s_;
+  std::string written_device_;  // of the last device event written
   size_t written_ = 0;
 };
 

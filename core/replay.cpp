@@ -180,8 +180,13 @@ Result<void> ParseEventLine(const Json& json, Replay& replay, double& last_t_s) 
   } else if (type == "truth") {
     RTTLOC_ASSIGN_OR_RETURN(TruthEvent event, ParseTruth(reader, t_s));
     replay.truth.push_back(event);
+  } else if (type == "device") {
+    RTTLOC_ASSIGN_OR_RETURN(std::string device, reader.RequiredString("device"));
+    if (device.empty()) return JsonError("device", "want the Wi-Fi device's driver and firmware");
+    replay.devices.push_back({t_s, std::move(device)});
   } else {
-    return JsonError("type", "unknown event type '" + type + "' (want scan, range or truth)");
+    return JsonError("type",
+                     "unknown event type '" + type + "' (want scan, range, truth or device)");
   }
   return reader.CheckNoUnknownKeys();
 }
@@ -196,6 +201,13 @@ double Replay::EndTime() const {
   if (!ranges.empty()) end = std::max(end, ranges.back().t_s);
   if (!truth.empty()) end = std::max(end, truth.back().t_s);
   return end;
+}
+
+std::string Replay::FirstDevice() const {
+  if (devices.empty()) return {};
+  const double first_data_s = std::min(scans.empty() ? INFINITY : scans.front().t_s,
+                                       ranges.empty() ? INFINITY : ranges.front().t_s);
+  return devices.front().t_s <= first_data_s ? devices.front().device : std::string();
 }
 
 Result<Replay> ParseReplay(std::string_view text, const std::string& source) {
@@ -300,17 +312,25 @@ void ReplayWriter::Write(const TruthEvent& event) {
        << '\n';
 }
 
+void ReplayWriter::Write(const DeviceEvent& event) {
+  out_ << Json{{"t", Round(event.t_s, 1e6)}, {"type", "device"}, {"device", event.device}}.dump()
+       << '\n';
+}
+
 std::string ReplayToText(const Replay& replay) {
   std::ostringstream out;
   ReplayWriter writer(out);
   writer.WriteHeader(replay.header);
-  size_t scan = 0, range = 0, truth = 0;
+  size_t scan = 0, range = 0, truth = 0, device = 0;
   while (scan < replay.scans.size() || range < replay.ranges.size() ||
-         truth < replay.truth.size()) {
+         truth < replay.truth.size() || device < replay.devices.size()) {
     const double t_scan = scan < replay.scans.size() ? replay.scans[scan].t_s : INFINITY;
     const double t_range = range < replay.ranges.size() ? replay.ranges[range].t_s : INFINITY;
     const double t_truth = truth < replay.truth.size() ? replay.truth[truth].t_s : INFINITY;
-    if (t_scan <= t_range && t_scan <= t_truth) {
+    const double t_device = device < replay.devices.size() ? replay.devices[device].t_s : INFINITY;
+    if (t_device <= t_scan && t_device <= t_range && t_device <= t_truth) {
+      writer.Write(replay.devices[device++]);
+    } else if (t_scan <= t_range && t_scan <= t_truth) {
       writer.Write(replay.scans[scan++]);
     } else if (t_range <= t_truth) {
       writer.Write(replay.ranges[range++]);

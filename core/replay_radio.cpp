@@ -21,6 +21,8 @@ ReplayRadio::ReplayRadio(Replay replay) : replay_(std::move(replay)) {
       if (band && IsDfs(*band)) capabilities_.can_range_dfs = true;
     }
   }
+  device_ = replay_.FirstDevice();
+  if (!device_.empty()) next_device_ = 1;
 }
 
 Result<void> ReplayRadio::StartRanging(const RangeRequest& request, double now_s) {
@@ -65,6 +67,9 @@ std::optional<double> ReplayRadio::NextEventTime() const {
 }
 
 std::vector<RadioEvent> ReplayRadio::Poll(double now_s) {
+  while (next_device_ < replay_.devices.size() && replay_.devices[next_device_].t_s <= now_s) {
+    device_ = replay_.devices[next_device_++].device;
+  }
   std::vector<RadioEvent> events;
   while (true) {
     const bool scan_due =

@@ -7,6 +7,7 @@
 #define RTTLOC_CORE_REPLAY_RADIO_H_
 
 #include <optional>
+#include <string>
 
 #include "core/radio.h"
 #include "core/replay.h"
@@ -32,6 +33,9 @@ class ReplayRadio final : public Radio {
   }
 
   const Replay& replay() const { return replay_; }
+  // The Wi-Fi device of the recording's latest device event polled (Replay::FirstDevice before
+  // the first poll); empty when the recording does not say.
+  const std::string& device() const { return device_; }
 
  private:
   Replay replay_;
@@ -39,6 +43,8 @@ class ReplayRadio final : public Radio {
   size_t next_scan_ = 0;
   size_t next_range_ = 0;  // first range event not yet used
   std::optional<RangeEvent> pending_;
+  std::string device_;
+  size_t next_device_ = 0;
 };
 
 }  // namespace rttloc::core

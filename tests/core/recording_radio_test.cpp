@@ -84,5 +84,56 @@ TEST(RecordingRadioTest, KeepsTheFileInTimeOrderWhenAMeasurementIsStampedEarlier
   EXPECT_DOUBLE_EQ(replay->ranges[0].t_s, 20.0);
 }
 
+// A device whose identity the test sets, as nl80211's is read when it chooses an interface.
+class ScriptedDevice final : public DeviceRadio {
+ public:
+  ScriptedRadio radio;
+  std::optional<DeviceIdentity> identity;
+  RadioCapabilities Capabilities() const override { return radio.Capabilities(); }
+  Result<void> StartRanging(const RangeRequest& r, double t) override {
+    return radio.StartRanging(r, t);
+  }
+  Result<void> StartScan(double t) override { return radio.StartScan(t); }
+  bool RangingInFlight() const override { return false; }
+  std::optional<double> NextEventTime() const override { return std::nullopt; }
+  std::vector<RadioEvent> Poll(double t) override { return radio.Poll(t); }
+  bool Finished() const override { return false; }
+  std::vector<int> Fds() const override { return {}; }
+  void OnReadable(int, double) override {}
+  std::vector<DeviceInfo> Devices() const override { return {}; }
+  RadioHealth Health() const override { return {}; }
+  std::optional<DeviceIdentity> Identity() const override { return identity; }
+};
+
+TEST(RecordingRadioTest, EachWifiDevicesEventsFollowADeviceLine) {
+  ScriptedDevice inner;
+  std::ostringstream out;
+  RecordingRadio recorder(inner, out, ReplayHeader{});
+  ScanEvent scan;
+  scan.t_s = 4.0;
+  inner.radio.next = {scan};
+  recorder.Poll(4.0);  // no interface chosen yet: no device line
+  inner.identity = DeviceIdentity{"iwlwifi 72.daa05125.0", ""};
+  scan.t_s = 7.0;
+  inner.radio.next = {scan};
+  recorder.Poll(7.1);
+  scan.t_s = 10.0;
+  inner.radio.next = {scan};
+  recorder.Poll(10.0);  // the same device: no line
+  inner.identity = DeviceIdentity{"", "ETHTOOL_GDRVINFO on wlan3: refused"};
+  scan.t_s = 12.0;
+  inner.radio.next = {scan};
+  recorder.Poll(12.0);  // a device that does not say: nothing to write
+  inner.identity = DeviceIdentity{"ath11k_pci WLAN.HSP.1.1", ""};
+  recorder.Poll(15.0);  // chosen, no event yet: the line is stamped with the poll's time
+
+  auto replay = ParseReplay(out.str(), "recorded");
+  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
+  EXPECT_EQ(replay->devices, (std::vector<DeviceEvent>{{7.0, "iwlwifi 72.daa05125.0"},
+                                                       {15.0, "ath11k_pci WLAN.HSP.1.1"}}));
+  EXPECT_EQ(replay->scans.size(), 4u);
+  EXPECT_EQ(replay->FirstDevice(), "");  // the first scan came before any device was known
+}
+
 }  // namespace
 }  // namespace rttloc::core

@@ -50,6 +50,25 @@ TEST(ReplayRadioTest, CapabilitiesFollowTheRecording) {
   EXPECT_TRUE(ReplayRadio(dfs).Capabilities().can_range_dfs);
 }
 
+// The device is the recording's from its first line, and changes once its next line is polled.
+TEST(ReplayRadioTest, TheDeviceFollowsTheRecordingsDeviceEvents) {
+  EXPECT_EQ(ReplayRadio(MakeReplay()).device(), "");  // the recording does not say
+  Replay replay = MakeReplay();
+  replay.devices = {{0.0, "iwlwifi 72.daa05125.0"}, {1.2, "ath11k_pci WLAN.HSP.1.1"}};
+  ReplayRadio radio(replay);
+  EXPECT_EQ(radio.device(), "iwlwifi 72.daa05125.0");  // before any poll
+  radio.Poll(1.0);
+  EXPECT_EQ(radio.device(), "iwlwifi 72.daa05125.0");
+  radio.Poll(1.2);
+  EXPECT_EQ(radio.device(), "ath11k_pci WLAN.HSP.1.1");
+
+  replay.devices = {{1.2, "ath11k_pci WLAN.HSP.1.1"}};  // after the first scan: unknown until then
+  ReplayRadio late(replay);
+  EXPECT_EQ(late.device(), "");
+  late.Poll(2.0);
+  EXPECT_EQ(late.device(), "ath11k_pci WLAN.HSP.1.1");
+}
+
 TEST(ReplayRadioTest, ScansArriveAtTheirTimesOnTheirOwn) {
   ReplayRadio radio(MakeReplay());
   EXPECT_EQ(radio.NextEventTime(), 0.0);

@@ -90,11 +90,49 @@ void ExpectRejected(const std::string& from, const std::string& to,
   }
 }
 
+// rttlocd --record writes which Wi-Fi device the events after a device line come from.
+TEST(ReplayTest, DeviceEventsRoundTripAndTheFirstIsTheDeviceTheRecordingStartsWith) {
+  const char* text =
+      R"({"format": "rttloc-replay", "version": 1}
+{"t": 1.0, "type": "device", "device": "iwlwifi 72.daa05125.0"}
+{"t": 1.0, "type": "scan", "bss": [{"bssid": "a0:b1:c2:00:00:01", "freq_mhz": 5180, "signal_dbm": -61.0}]}
+{"t": 9.5, "type": "device", "device": "ath11k_pci WLAN.HSP.1.1"}
+{"t": 10.0, "type": "scan", "bss": [{"bssid": "a0:b1:c2:00:00:01", "freq_mhz": 5180, "signal_dbm": -60.0}]}
+)";
+  auto replay = ParseReplay(text, "swap.replay.jsonl");
+  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
+  EXPECT_EQ(replay->devices, (std::vector<DeviceEvent>{{1.0, "iwlwifi 72.daa05125.0"},
+                                                       {9.5, "ath11k_pci WLAN.HSP.1.1"}}));
+  EXPECT_EQ(replay->FirstDevice(), "iwlwifi 72.daa05125.0");
+  EXPECT_DOUBLE_EQ(replay->EndTime(), 10.0);
+  const std::string written = ReplayToText(*replay);
+  auto again = ParseReplay(written, "again");
+  ASSERT_TRUE(again.has_value()) << again.error().ToString();
+  EXPECT_EQ(again->devices, replay->devices);
+  // At equal t the device line goes first: the scan is that device's.
+  EXPECT_LT(written.find("\"device\":\"iwlwifi"), written.find("\"type\":\"scan\""));
+
+  // A device line after the first scan does not say what the recording started with.
+  Replay late = *replay;
+  late.devices.erase(late.devices.begin());
+  EXPECT_EQ(late.FirstDevice(), "");
+  late.devices.clear();
+  EXPECT_EQ(late.FirstDevice(), "");
+}
+
 TEST(ReplayTest, RejectsBadInputNamingFileLineAndKey) {
   ExpectRejected("\"rttloc-replay\"", "\"rttloc-site\"", {"bad.replay.jsonl:1", "format"});
   ExpectRejected("\"version\": 1", "\"version\": 3", {"bad.replay.jsonl:1", "version"});
   ExpectRejected("\"t\": 0.00", "\"t\": 0.50", {"bad.replay.jsonl:3", "out of order"});
   ExpectRejected("\"type\": \"scan\"", "\"type\": \"beacon\"", {":2", "unknown event type"});
+  ExpectRejected(
+      "\"type\": \"scan\", \"bss\": [{\"bssid\": \"a0:b1:c2:00:00:01\", \"freq_mhz\": 5180, "
+      "\"signal_dbm\": -61.0, \"ssid\": \"Store\", \"ftm_responder\": false, \"bw_mhz\": 20}]",
+      "\"type\": \"device\", \"device\": \"\"", {":2", "device", "driver and firmware"});
+  ExpectRejected(
+      "\"type\": \"scan\", \"bss\": [{\"bssid\": \"a0:b1:c2:00:00:01\", \"freq_mhz\": 5180, "
+      "\"signal_dbm\": -61.0, \"ssid\": \"Store\", \"ftm_responder\": false, \"bw_mhz\": 20}]",
+      "\"type\": \"device\"", {":2", "device", "missing"});
   ExpectRejected("\"freq_mhz\": 5180, \"signal", "\"freq_mhz\": -5, \"signal",
                  {":2", "bss[0].freq_mhz"});
   ExpectRejected("\"signal_dbm\": -61.0", "\"signal_dbm\": \"loud\"", {":2", "bss[0].signal_dbm"});
