@@ -21,6 +21,7 @@ core::Replay Shifted(const core::Replay& replay, double shift_s) {
   for (core::ScanEvent& e : out.scans) e.t_s += shift_s;
   for (core::RangeEvent& e : out.ranges) e.t_s += shift_s;
   for (core::TruthEvent& e : out.truth) e.t_s += shift_s;
+  for (core::DeviceEvent& e : out.devices) e.t_s += shift_s;
   return out;
 }
 
@@ -115,13 +116,15 @@ void Backend::MakeReplayRadio() {
   core::Replay round = Shifted(*replay_, loop_index_ * replay_period_s_);
   truth_track_ = std::make_unique<core::TruthTrack>(round.truth);
   truth_ = round.truth.empty() ? nullptr : truth_track_.get();
-  radio_ = std::make_unique<core::ReplayRadio>(std::move(round));
+  auto radio = std::make_unique<core::ReplayRadio>(std::move(round));
+  replay_radio_ = radio.get();
+  radio_ = std::move(radio);
 }
 
 std::optional<core::DeviceIdentity> Backend::DeviceIdentity() const {
   if (device_) return device_->Identity();
-  if (!replay_) return core::DeviceIdentity{"rttloc sim", ""};
-  return core::DeviceIdentity{"", "a recording does not say which Wi-Fi device it was"};
+  if (!replay_radio_) return core::DeviceIdentity{"rttloc sim", ""};
+  return core::DeviceIdentity{replay_radio_->device(), ""};
 }
 
 void Backend::StartNextLoop() {

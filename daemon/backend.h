@@ -15,6 +15,7 @@
 #include "core/evaluation.h"
 #include "core/radio.h"
 #include "core/replay.h"
+#include "core/replay_radio.h"
 #include "core/result.h"
 #include "core/site.h"
 #include "daemon/config.h"
@@ -46,8 +47,8 @@ class Backend {
   core::DeviceRadio* device() { return device_; }
   const core::TruthSource* truth() const { return truth_; }
   // The Wi-Fi device its ranges come from (core::DeviceRadio::Identity): nl80211's once an
-  // interface is chosen (nullopt before), "rttloc sim" for the simulator, empty for a replay (the
-  // recording does not say).
+  // interface is chosen (nullopt before), "rttloc sim" for the simulator, a replay's device events
+  // (empty when the recording does not say).
   std::optional<core::DeviceIdentity> DeviceIdentity() const;
 
   double ToBackend(double host_s) const {
@@ -71,6 +72,7 @@ class Backend {
   std::string name_;
   std::unique_ptr<core::Radio> radio_;
   core::DeviceRadio* device_ = nullptr;
+  core::ReplayRadio* replay_radio_ = nullptr;  // radio_ of the replay backend
   const core::TruthSource* truth_ = nullptr;
   double host_start_s_ = 0.0, backend_start_s_ = 0.0, speed_ = 1.0;
   std::optional<core::Replay> replay_;

@@ -486,17 +486,19 @@ void Daemon::RestoreOffsets(const core::OffsetState* carried) {
 }
 
 void Daemon::NoteDevice() {
-  if (!engine_ || !engine_->backend->device()) return;
+  if (!engine_) return;
+  const bool hardware = engine_->backend->device() != nullptr;
+  if (!hardware && !engine_->backend->is_replay()) return;
   const std::optional<core::DeviceIdentity> device = engine_->backend->DeviceIdentity();
   if (!device || device == logged_device_) return;
   logged_device_ = device;
-  if (device->name.empty()) {
+  if (!device->name.empty()) {
+    Log(LogLevel::kInfo, "learned offsets are kept for Wi-Fi device '%s'", device->name.c_str());
+  } else if (hardware) {  // (a recording that does not say is nothing to log)
     Log(LogLevel::kInfo,
         "the Wi-Fi device's driver does not say its name and firmware (%s): learned offsets are "
         "not tied to a device",
         device->unreadable.c_str());
-  } else {
-    Log(LogLevel::kInfo, "learned offsets are kept for Wi-Fi device '%s'", device->name.c_str());
   }
 }
 

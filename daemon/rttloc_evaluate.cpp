@@ -89,8 +89,7 @@ int Run(const EvaluateArgs& args) {
     std::fprintf(stderr, "rttloc evaluate: %s\n", site.error().ToString().c_str());
     return 1;
   }
-  std::vector<core::LearnedOffset> restored;
-  std::vector<core::StoredP0> restored_p0s;
+  std::optional<core::OffsetState> stored;
   if (!args.state.empty()) {
     auto text = core::ReadFileText(args.state);
     if (!text) {
@@ -107,11 +106,7 @@ int Run(const EvaluateArgs& args) {
                    args.state.c_str(), state->site_name.c_str(), site->name.c_str());
       return 1;
     }
-    // A replay does not say which Wi-Fi device it was: the latest device's offsets.
-    if (const core::DeviceOffsets* device = core::FindDeviceOffsets(*state, "")) {
-      restored = device->offsets;
-      restored_p0s = device->rssi_p0;
-    }
+    stored = std::move(*state);
   }
   std::ofstream trace;
   if (!args.trace.empty()) {
@@ -131,6 +126,7 @@ int Run(const EvaluateArgs& args) {
   nlohmann::json offsets = nlohmann::json::array();  // in use at the end of the last replay
   std::vector<core::LearnedOffset> last_offsets;
   std::vector<core::StoredP0> last_p0s;
+  std::string last_device;
   nlohmann::json per_replay = nlohmann::json::array();
   if (!args.json) {
     std::printf("%-28s %7s %8s %8s %8s %8s %8s %9s %9s\n", "replay", "fixes", "median", "p90",
@@ -154,14 +150,25 @@ int Run(const EvaluateArgs& args) {
                    "(is it the site the replay was made for?)\n",
                    path.c_str(), heard.size(), site->name.c_str());
     }
+    // The offsets of the device the recording starts with; of the latest device when it does
+    // not say (as rttlocd does).
+    last_device = replay->FirstDevice();
     auto session = core::ReplaySession::Create(*site, std::move(*replay), config.pipeline,
                                                config.locator, SteadyMs);
     if (!session) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", session.error().ToString().c_str());
       return 1;
     }
-    (*session)->pipeline().RestoreOffsets(restored);
-    (*session)->pipeline().RestoreRssiP0s(core::RestorableP0s(*site, restored_p0s));
+    if (const core::DeviceOffsets* device =
+            stored ? core::FindDeviceOffsets(*stored, last_device) : nullptr) {
+      (*session)->pipeline().RestoreOffsets(device->offsets);
+      (*session)->pipeline().RestoreRssiP0s(core::RestorableP0s(*site, device->rssi_p0));
+    } else if (stored && !stored->devices.empty()) {
+      std::fprintf(stderr,
+                   "rttloc evaluate: warning: %s: %s holds no offsets of its Wi-Fi device '%s': "
+                   "learning starts from nothing\n",
+                   path.c_str(), args.state.c_str(), last_device.c_str());
+    }
     (*session)->RunToEnd();
     for (const core::StaleOffset& stale : (*session)->pipeline().TakeStaleOffsets()) {
       std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(),
@@ -237,7 +244,7 @@ int Run(const EvaluateArgs& args) {
     const auto now_usec = std::chrono::duration_cast<std::chrono::microseconds>(
         std::chrono::system_clock::now().time_since_epoch());
     core::OffsetState state{site->name, static_cast<uint64_t>(now_usec.count()), {}};
-    core::PutDeviceOffsets(state, "", state.written_usec, last_offsets, last_p0s);
+    core::PutDeviceOffsets(state, last_device, state.written_usec, last_offsets, last_p0s);
     if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(state));
         !written) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", written.error().ToString().c_str());
@@ -284,10 +291,11 @@ void RegisterEvaluate(CLI::App& app) {
   command->add_flag("--json", args->json, "print one JSON object instead of a table");
   command->add_option("--trace", args->trace, "write every fix as a JSON line to this file");
   command->add_option("--state", args->state,
-                      "start every replay from the offsets in this rttlocd state file, as "
-                      "rttlocd does after a restart");
+                      "start every replay from the offsets in this rttlocd state file that "
+                      "are its Wi-Fi device's, as rttlocd does after a restart");
   command->add_option("--save-state", args->save_state,
-                      "write the offsets learned by the last replay as an rttlocd state file");
+                      "write the offsets learned by the last replay as an rttlocd state file, "
+                      "for its Wi-Fi device");
   command->callback([args]() { CommandStatus() = Run(*args); });
 }
 

@@ -364,6 +364,81 @@ class OffsetsStateTest(unittest.TestCase):
         self.assertEqual([d["device"] for d in harness.read_json(self.state_file)["devices"]],
                          ["rttloc sim"])
 
+    def test_a_recordings_wifi_devices_keep_their_own_offsets(self):
+        # rttlocd --record writes a device line before each Wi-Fi device's events. Replayed, each
+        # device starts from its own offsets, and where the recording changes device (a USB card
+        # swapped while rttlocd ran) what was learned is saved as the former's and the latter's
+        # are restored.
+        first, second = "iwlwifi 72.daa05125.0", "ath11k_pci WLAN.HSP.1.1"
+        k = ("a0:b1:c2", "5g-low", "one_sided")
+        true_m = self.true_offsets[k]
+
+        def entry(offset_m):
+            return {"oui": k[0], "band": k[1], "mode": k[2], "offset_m": offset_m, "sd_m": 0.5,
+                    "n": 1000, "source": "learned", "mismatch": False}
+        with open(self.state_file, "w") as f:
+            json.dump({"format": "rttloc-offsets", "version": 3, "site": self.site_name,
+                       "written_usec": 1, "devices": [
+                           {"device": first, "written_usec": 1, "offsets": [entry(true_m)],
+                            "rssi_p0": []},
+                           {"device": second, "written_usec": 1,
+                            "offsets": [entry(true_m + 0.5)], "rssi_p0": []}]}, f)
+        lines = harness.read_text(os.path.join(self.sim_dir, "boxstore-1.replay.jsonl")).splitlines()
+        events = [json.loads(line) for line in lines[1:]]
+        swap_at = next(i for i, e in enumerate(events) if e["t"] >= 2.5)
+        recording = os.path.join(self.state_dir, "..", os.path.basename(self.state_dir) + ".jsonl")
+        with open(recording, "w") as f:
+            f.write(lines[0] + "\n")
+            f.write(json.dumps({"t": events[0]["t"], "type": "device", "device": first}) + "\n")
+            for i, event in enumerate(events):
+                if i == swap_at:
+                    f.write(json.dumps({"t": event["t"], "type": "device", "device": second}) + "\n")
+                f.write(json.dumps(event) + "\n")
+        try:
+            daemon = harness.Daemon(self.bus, ["--config", self.config, "--backend", "replay",
+                                               "--replay", recording, "--site", self.site,
+                                               "--speed", "1"],
+                                    env={"STATE_DIRECTORY": self.state_dir})
+            swapped = (f"the Wi-Fi device changed from '{first}' to '{second}': what was learned "
+                       "is kept for the former")
+            deadline = time.monotonic() + 30
+            while swapped not in daemon.read_log():
+                if time.monotonic() > deadline or daemon.proc.poll() is not None:
+                    self.fail("no device change: " + daemon.read_log())
+                time.sleep(0.2)
+            log = daemon.read_log()
+            self.assertIn(f"restored 1 learned offsets from {self.state_file} (Wi-Fi device "
+                          f"'{first}')", log)
+            self.assertIn(f"restored 1 learned offsets from {self.state_file} (Wi-Fi device "
+                          f"'{second}')", log)
+            self.assertLess(log.index(f"(Wi-Fi device '{first}')"), log.index(swapped))
+            self.assertLess(log.index(swapped), log.index(f"(Wi-Fi device '{second}')"))
+            # Saved at once, before anything can be lost.
+            self.assertEqual(sorted(d["device"] for d in
+                                    harness.read_json(self.state_file)["devices"]),
+                             sorted([first, second]))
+            rows = {key(r): r for r in offsets(self.bus)}
+            self.assertAlmostEqual(rows[k]["offset_m"], true_m + 0.5, delta=0.25)
+            # The Manager's properties follow within a housekeeping round (a second).
+            deadline = time.monotonic() + 10
+            while True:
+                result = harness.run(["gdbus", "call", "--address", self.bus.address, "--dest",
+                                      harness.BUS_NAME, "--object-path", harness.ROOT, "--method",
+                                      "org.freedesktop.DBus.Properties.Get", harness.MANAGER_IFACE,
+                                      "DeviceIdentity"], timeout=20)
+                if (result.stdout.strip() == f"(<'{second}'>,)"
+                        or time.monotonic() > deadline):
+                    break
+                time.sleep(0.2)
+            self.assertEqual(result.stdout.strip(), f"(<'{second}'>,)", result.stderr)
+            self.assertEqual(daemon.stop(), 0, daemon.read_log())
+            state = harness.read_json(self.state_file)
+            for device, offset_m in ((first, true_m), (second, true_m + 0.5)):
+                saved = {key(e): e for e in device_offsets(state, device)}
+                self.assertAlmostEqual(saved[k]["offset_m"], offset_m, delta=0.25, msg=device)
+        finally:
+            os.unlink(recording)
+
     def test_rttlocctl_offsets_forget_forgets_them_in_the_daemon_and_on_disk(self):
         entry = {"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided", "offset_m": 2610.0,
                  "sd_m": 1.0, "n": 100, "source": "learned", "mismatch": False}

@@ -111,8 +111,11 @@ if have_daemon; then
     echo "INFO --record: $(grep -c '' "$rec" 2>/dev/null) lines, $ranges with successful ranges; first: $(head -1 "$rec" 2>/dev/null)"
     seen=$(grep '"type":"scan"' "$rec" 2>/dev/null | grep -c '"seen_s":')
     echo "INFO --record: $seen scan lines carry the kernel's last-seen times (seen_s)"
+    # The Wi-Fi device goes first, before its events: a replay keeps its offsets apart.
+    echo "INFO --record: second line: $(sed -n 2p "$rec" 2>/dev/null)"
     if head -1 "$rec" | grep -q '"format":"rttloc-replay"' && [ "${ranges:-0}" -ge 10 ] &&
-       grep '"type":"scan"' "$rec" | grep -q '02:00:00:00:03:00' && [ "${seen:-0}" -ge 1 ]; then
+       grep '"type":"scan"' "$rec" | grep -q '02:00:00:00:03:00' && [ "${seen:-0}" -ge 1 ] &&
+       sed -n 2p "$rec" | grep '"type":"device"' | grep -q '"device":"mac80211_hwsim '; then
       pass "6.12 rttlocd --record writes the session as a replay"
     else
       fail "6.12 rttlocd --record writes the session as a replay" "see above"; head -3 "$rec" | sed 's/^/INFO   /'

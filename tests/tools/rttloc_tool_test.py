@@ -111,6 +111,33 @@ with tempfile.TemporaryDirectory() as work:
     check(again["fixes"] > first["fixes"],
           f"evaluate --state starts from the saved offsets: fixes at once ({again['fixes']} "
           f"against {first['fixes']})")
+    # A recording that names its Wi-Fi device (rttlocd --record writes a device line) saves its
+    # offsets under that device, and does not start from another device's.
+    lines = open(blind_replay).read().splitlines()
+    first_t = json.loads(lines[1])["t"]
+    named_replay = os.path.join(work, "named.replay.jsonl")
+    with open(named_replay, "w") as f:
+        f.write("\n".join([lines[0], json.dumps({"t": first_t, "type": "device",
+                                                 "device": "iwlwifi 72.daa05125.0"})]
+                          + lines[1:]) + "\n")
+    named_state = os.path.join(work, "named.json")
+    named = json.loads(run("evaluate", "--site", blind_site, "--replay", named_replay, "--json",
+                           "--state", state, "--save-state", named_state).stdout)
+    check(named["fixes"] == again["fixes"] and
+          [d["device"] for d in json.load(open(named_state))["devices"]] ==
+          ["iwlwifi 72.daa05125.0"],
+          "evaluate --state gives a named recording an unnamed state's offsets, and --save-state "
+          "keeps them under its device")
+    other_state = os.path.join(work, "other.json")
+    other = json.load(open(named_state))
+    other["devices"][0]["device"] = "ath11k_pci WLAN.HSP.1.1"
+    json.dump(other, open(other_state, "w"))
+    result = run("evaluate", "--site", blind_site, "--replay", named_replay, "--json", "--state",
+                 other_state)
+    check(json.loads(result.stdout)["fixes"] == first["fixes"] and
+          "holds no offsets of its Wi-Fi device 'iwlwifi 72.daa05125.0'" in result.stderr,
+          f"evaluate --state does not start a recording from another device's offsets: "
+          f"{result.stderr.strip()!r}")
     elsewhere = os.path.join(work, "elsewhere.json")
     json.dump(dict(saved, site="Elsewhere"), open(elsewhere, "w"))
     expect_error(["evaluate", "--site", blind_site, "--replay", blind_replay, "--state", elsewhere],
