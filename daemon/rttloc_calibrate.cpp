@@ -128,6 +128,22 @@ int Run(const CalibrateArgs& args) {
     }
     replays.emplace_back(group, std::move(*replay));
   }
+  std::vector<std::string> devices;  // named by the replays' device lines, in order
+  for (const auto& [group, replay] : replays) {
+    for (const core::DeviceEvent& event : replay.devices) {
+      if (std::find(devices.begin(), devices.end(), event.device) == devices.end()) {
+        devices.push_back(event.device);
+      }
+    }
+  }
+  if (devices.size() > 1) {
+    std::string names;
+    for (const std::string& device : devices) names += (names.empty() ? "'" : ", '") + device + "'";
+    std::fprintf(stderr,
+                 "rttloc calibrate: warning: the replays come from %zu Wi-Fi devices (%s); "
+                 "one-sided offsets depend on the device, so fit each device's replays apart\n",
+                 devices.size(), names.c_str());
+  }
   if (!args.out.empty() && sites.size() != 1) {
     return Fail("--out needs the replays to share one site (they name " +
                 std::to_string(sites.size()) + ")");

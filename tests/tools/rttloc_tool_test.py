@@ -138,6 +138,17 @@ with tempfile.TemporaryDirectory() as work:
           "holds no offsets of its Wi-Fi device 'iwlwifi 72.daa05125.0'" in result.stderr,
           f"evaluate --state does not start a recording from another device's offsets: "
           f"{result.stderr.strip()!r}")
+    other_replay = os.path.join(work, "other.replay.jsonl")
+    open(other_replay, "w").write(open(named_replay).read().replace(
+        "iwlwifi 72.daa05125.0", "ath11k_pci WLAN.HSP.1.1"))
+    result = run("calibrate", "--site", blind_site, "--replay", named_replay, other_replay,
+                 "--json")
+    check("the replays come from 2 Wi-Fi devices ('iwlwifi 72.daa05125.0', 'ath11k_pci "
+          "WLAN.HSP.1.1'); one-sided offsets depend on the device" in result.stderr,
+          f"calibrate warns when its replays come from several Wi-Fi devices: "
+          f"{result.stderr.strip()!r}")
+    alone = run("calibrate", "--site", blind_site, "--replay", named_replay, "--json")
+    check(alone.stderr == "", f"calibrate says nothing of one device: {alone.stderr.strip()!r}")
     elsewhere = os.path.join(work, "elsewhere.json")
     json.dump(dict(saved, site="Elsewhere"), open(elsewhere, "w"))
     expect_error(["evaluate", "--site", blind_site, "--replay", blind_replay, "--state", elsewhere],
