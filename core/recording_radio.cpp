@@ -1,12 +1,17 @@
 #include "core/recording_radio.h"
 
 #include <algorithm>
+#include <utility>
 
 namespace rttloc::core {
 
 RecordingRadio::RecordingRadio(Radio& inner, std::ostream& out,
-                               const std::optional<ReplayHeader>& header)
-    : inner_(inner), device_(dynamic_cast<DeviceRadio*>(&inner)), out_(out), writer_(out) {
+                               const std::optional<ReplayHeader>& header, std::string device)
+    : inner_(inner),
+      device_(dynamic_cast<DeviceRadio*>(&inner)),
+      out_(out),
+      writer_(out),
+      fixed_device_(std::move(device)) {
   if (header) writer_.WriteHeader(*header);
   out_.flush();
 }
@@ -14,7 +19,7 @@ RecordingRadio::RecordingRadio(Radio& inner, std::ostream& out,
 std::vector<RadioEvent> RecordingRadio::Poll(double now_s) {
   std::vector<RadioEvent> events = inner_.Poll(now_s);
   const std::optional<DeviceIdentity> identity =
-      device_ ? device_->Identity() : std::optional<DeviceIdentity>();
+      device_ ? device_->Identity() : std::optional<DeviceIdentity>({fixed_device_, ""});
   if (identity && !identity->name.empty() && identity->name != written_device_) {
     // Before this poll's events, which are the new device's.
     double t_s = now_s;

@@ -1,8 +1,9 @@
 // The recorder behind `rttlocd --record FILE`: a Radio that passes everything through to the one it
 // wraps and writes each scan and range event it reports in the replay format (DESIGN.md sec. 4),
 // so a real session becomes test data for `--backend replay` and `rttloc evaluate`. When the
-// wrapped radio is a DeviceRadio (nl80211), its descriptors, devices and health pass through too,
-// and a device event goes before the events of each Wi-Fi device it chooses.
+// wrapped radio is a DeviceRadio (nl80211), its descriptors, devices and health pass through too.
+// A device event goes before the events of each Wi-Fi device the radio chooses (or of the one
+// named for the simulator).
 #ifndef RTTLOC_CORE_RECORDING_RADIO_H_
 #define RTTLOC_CORE_RECORDING_RADIO_H_
 
@@ -19,8 +20,10 @@ namespace rttloc::core {
 class RecordingRadio final : public DeviceRadio {
  public:
   // Writes the header at once, unless nullopt (appending to a recording already begun, as after a
-  // reload); `out` must outlive the recorder (it is flushed after each event).
-  RecordingRadio(Radio& inner, std::ostream& out, const std::optional<ReplayHeader>& header);
+  // reload); `out` must outlive the recorder (it is flushed after each event). `device` names the
+  // Wi-Fi device of a radio that is not a DeviceRadio ("rttloc sim"); empty: none.
+  RecordingRadio(Radio& inner, std::ostream& out, const std::optional<ReplayHeader>& header,
+                 std::string device = {});
 
   RadioCapabilities Capabilities() const override { return inner_.Capabilities(); }
   Result<void> StartRanging(const RangeRequest& request, double now_s) override {
@@ -53,6 +56,7 @@ class RecordingRadio final : public DeviceRadio {
   std::ostream& out_;
   ReplayWriter writer_;
   std::optional<double> last_t_s_;
+  std::string fixed_device_;    // the constructor's `device`
   std::string written_device_;  // of the last device event written
   size_t written_ = 0;
 };

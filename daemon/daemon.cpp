@@ -136,8 +136,10 @@ Result<std::unique_ptr<Daemon::Engine>> Daemon::StartEngine(const Config& config
           core::ReplayHeader{config.daemon.site, "rttlocd --record, backend " + backend.name()};
       record_header_written_ = true;
     }
-    engine->recorder =
-        std::make_unique<core::RecordingRadio>(backend.radio(), *record_out_, header);
+    const std::optional<core::DeviceIdentity> identity = backend.DeviceIdentity();
+    engine->recorder = std::make_unique<core::RecordingRadio>(
+        backend.radio(), *record_out_, header,
+        backend.device() || !identity ? std::string() : identity->name);
     radio = engine->recorder.get();
   }
   engine->locator =

@@ -135,5 +135,22 @@ TEST(RecordingRadioTest, EachWifiDevicesEventsFollowADeviceLine) {
   EXPECT_EQ(replay->FirstDevice(), "");  // the first scan came before any device was known
 }
 
+TEST(RecordingRadioTest, ARadioThatIsNoDeviceIsTheDeviceItIsNamed) {
+  ScriptedRadio inner;  // the simulator
+  std::ostringstream out;
+  RecordingRadio recorder(inner, out, ReplayHeader{}, "rttloc sim");
+  ScanEvent scan;
+  scan.t_s = 2.0;
+  inner.next = {scan};
+  recorder.Poll(2.5);
+  scan.t_s = 5.0;
+  inner.next = {scan};
+  recorder.Poll(5.0);
+  auto replay = ParseReplay(out.str(), "recorded");
+  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
+  EXPECT_EQ(replay->devices, (std::vector<DeviceEvent>{{2.0, "rttloc sim"}}));
+  EXPECT_EQ(replay->FirstDevice(), "rttloc sim");
+}
+
 }  // namespace
 }  // namespace rttloc::core

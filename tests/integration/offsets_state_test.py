@@ -439,6 +439,24 @@ class OffsetsStateTest(unittest.TestCase):
         finally:
             os.unlink(recording)
 
+    def test_a_recording_of_the_simulator_names_it_as_its_device(self):
+        # So that the recording, replayed, keeps its learned offsets as the simulator's.
+        recording = os.path.join(self.state_dir, "session.replay.jsonl")
+        daemon = harness.Daemon(self.bus, ["--config", self.config, "--backend", "sim", "--site",
+                                           self.site, "--speed", str(LEARN_SPEED), "--record",
+                                           recording], env={"STATE_DIRECTORY": self.state_dir})
+        deadline = time.monotonic() + 30
+        while '"type":"range"' not in harness.read_text(recording):
+            if time.monotonic() > deadline:
+                self.fail("nothing recorded: " + daemon.read_log())
+            time.sleep(0.2)
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+        lines = [json.loads(line) for line in harness.read_text(recording).splitlines()]
+        self.assertEqual(lines[0]["format"], "rttloc-replay")
+        self.assertEqual(lines[1], {"t": lines[1]["t"], "type": "device", "device": "rttloc sim"})
+        self.assertEqual([line for line in lines if line.get("type") == "device"], [lines[1]])
+        self.assertLessEqual(lines[1]["t"], lines[2]["t"])
+
     def test_rttlocctl_offsets_forget_forgets_them_in_the_daemon_and_on_disk(self):
         entry = {"oui": "a0:b1:c2", "band": "5g-low", "mode": "one_sided", "offset_m": 2610.0,
                  "sd_m": 1.0, "n": 100, "source": "learned", "mismatch": False}
