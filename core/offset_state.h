@@ -46,7 +46,8 @@ std::vector<StoredP0> StoreP0s(const Site& site, const std::vector<LearnedP0>& p
 std::vector<LearnedP0> RestorableP0s(const Site& site, const std::vector<StoredP0>& stored);
 
 // One-sided offsets depend on the initiator's timing as well as the AP's, and levels on its
-// receiver: each Wi-Fi device (DeviceRadio::Identity; empty: unknown, as for a replay) has its own.
+// receiver: each Wi-Fi device has its own (DeviceIdentity::name; empty: unknown, as for a replay
+// without device lines).
 struct DeviceOffsets {
   std::string device;
   uint64_t written_usec = 0;  // CLOCK_REALTIME when this device's offsets were last written
@@ -61,7 +62,8 @@ struct OffsetState {
 };
 
 // The offsets to start `device` from: its own; else, for a known device, an unknown one's (a
-// version-1 file, a replay's); for an unknown device, the most recently written. Null: none.
+// version-1 file, an unnamed replay's); for an unknown device, the most recently written. Null:
+// none.
 const DeviceOffsets* FindDeviceOffsets(const OffsetState& state, const std::string& device);
 DeviceOffsets* FindDeviceOffsets(OffsetState& state, const std::string& device);
 
