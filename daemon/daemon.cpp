@@ -77,9 +77,36 @@ std::string DefaultConfigPath() {
   return std::string(RTTLOC_SYSCONFDIR) + "/rttloc/rttlocd.conf";
 }
 
+namespace {
+
+std::string ConfigPath(const CommandLine& command_line) {
+  return command_line.config_path.empty() ? DefaultConfigPath() : command_line.config_path;
+}
+
+// --record truncates its file at start: never one rttlocd reads or keeps, which would be lost.
+Result<void> CheckRecordTarget(const std::string& record, const CommandLine& command_line,
+                               const Config& config) {
+  const std::pair<std::string, std::filesystem::path> inputs[] = {
+      {"the recording --replay reads", config.daemon.replay},
+      {"the site file", config.daemon.site},
+      {"the configuration", ConfigPath(command_line)},
+      {"the learned offsets' state file",
+       OffsetStatePath(config.daemon, std::getenv("STATE_DIRECTORY"))},
+  };
+  for (const auto& [what, path] : inputs) {
+    std::error_code ec;
+    if (!path.empty() && std::filesystem::equivalent(record, path, ec)) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "--record " + record + ": that is " + what + "; record to another file");
+    }
+  }
+  return core::Ok();
+}
+
+}  // namespace
+
 Result<Config> LoadSettings(const CommandLine& command_line) {
-  const std::string path =
-      command_line.config_path.empty() ? DefaultConfigPath() : command_line.config_path;
+  const std::string path = ConfigPath(command_line);
   Config config;
   std::error_code ec;
   if (std::filesystem::exists(path, ec)) {
@@ -169,6 +196,7 @@ Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) 
   d->command_line_ = command_line;
   RTTLOC_ASSIGN_OR_RETURN(d->config_, LoadSettings(command_line));
   if (command_line.record) {
+    RTTLOC_RETURN_IF_ERROR(CheckRecordTarget(*command_line.record, command_line, d->config_));
     d->record_out_ = std::make_unique<std::ofstream>(*command_line.record, std::ios::trunc);
     if (!*d->record_out_) {
       return MakeError(ErrorCode::kIo,

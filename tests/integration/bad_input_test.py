@@ -73,6 +73,37 @@ class BadInputTest(unittest.TestCase):
                                     "bad.replay.jsonl:2")
         self.assertFailsWithOneLine(["--backend", "replay", "--site", SITE], "--replay")
 
+    def test_record_never_overwrites_a_file_rttlocd_reads(self):
+        # --record truncates its file: the recording being replayed, the site, the configuration
+        # or the state file would be lost before being read.
+        with open(SITE) as f:
+            site = self.write("site.json", f.read())
+        replay = self.write("keep.replay.jsonl", '{"format": "rttloc-replay", "version": 1}\n')
+        conf = self.write("rttlocd.conf", "[Daemon]\nBackend=sim\n")
+        state_dir = os.path.join(self.dir, "state")
+        os.mkdir(state_dir)
+        state = self.write("state/offsets.json", "{}")
+        cases = [
+            (["--backend", "replay", "--replay", replay, "--site", site, "--record", replay],
+             replay, "the recording --replay reads"),
+            (["--backend", "sim", "--site", site, "--record", site], site, "the site file"),
+            (["--config", conf, "--site", site, "--record", conf], conf, "the configuration"),
+        ]
+        for args, path, what in cases:
+            with open(path) as f:
+                before = f.read()
+            self.assertFailsWithOneLine(args, "--record " + path, what)
+            with open(path) as f:
+                self.assertEqual(f.read(), before, path)
+        result = harness.run([harness.RTTLOCD, "--config", "/dev/null", "--bus",
+                              "unix:path=" + self.dir + "/nobus", "--backend", "sim", "--site",
+                              site, "--record", state],
+                             env=dict(os.environ, STATE_DIRECTORY=state_dir), timeout=30)
+        self.assertNotEqual(result.returncode, 0, result.stderr)
+        self.assertIn("the learned offsets' state file", result.stderr)
+        with open(state) as f:
+            self.assertEqual(f.read(), "{}")
+
     def test_bad_command_line(self):
         result = harness.run([harness.RTTLOCD, "--backend", "wifi"])
         self.assertNotEqual(result.returncode, 0)
