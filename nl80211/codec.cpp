@@ -3,6 +3,7 @@
 #include <linux/nl80211.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 
 namespace rttloc::nl80211 {
@@ -500,6 +501,53 @@ int ChannelToFreqMhz(int channel, int primary_mhz) {
   return 5000 + 5 * channel;
 }
 
+std::string EscapeText(std::string_view bytes) {
+  // The length of the well-formed UTF-8 sequence at `at` (RFC 3629 section 4: no overlong forms,
+  // no surrogates, nothing above U+10FFFF), or 0.
+  auto sequence = [&](size_t at) -> size_t {
+    const auto byte = [&](size_t i) { return static_cast<uint8_t>(bytes[i]); };
+    const uint8_t lead = byte(at);
+    size_t length = 0;
+    uint8_t low = 0x80, high = 0xbf;  // the second byte's range
+    if (lead >= 0xc2 && lead <= 0xdf) {
+      length = 2;
+    } else if (lead >= 0xe0 && lead <= 0xef) {
+      length = 3;
+      if (lead == 0xe0) low = 0xa0;
+      if (lead == 0xed) high = 0x9f;
+    } else if (lead >= 0xf0 && lead <= 0xf4) {
+      length = 4;
+      if (lead == 0xf0) low = 0x90;
+      if (lead == 0xf4) high = 0x8f;
+    } else {
+      return 0;
+    }
+    if (bytes.size() - at < length) return 0;
+    if (byte(at + 1) < low || byte(at + 1) > high) return 0;
+    for (size_t i = 2; i < length; ++i) {
+      if (byte(at + i) < 0x80 || byte(at + i) > 0xbf) return 0;
+    }
+    return length;
+  };
+  std::string text;
+  for (size_t at = 0; at < bytes.size();) {
+    const auto c = static_cast<uint8_t>(bytes[at]);
+    if (c >= 0x20 && c < 0x7f && c != '\\') {
+      text += static_cast<char>(c);
+      ++at;
+    } else if (const size_t length = c >= 0x80 ? sequence(at) : 0; length > 0) {
+      text.append(bytes.substr(at, length));
+      at += length;
+    } else {
+      char escaped[5];
+      std::snprintf(escaped, sizeof escaped, "\\x%02x", c);
+      text += escaped;
+      ++at;
+    }
+  }
+  return text;
+}
+
 core::Result<IeInfo> ParseIes(ByteView ies, int primary_mhz) {
   IeInfo info;
   ByteView ht_op, vht_op, he_6g_op;
@@ -521,7 +569,9 @@ core::Result<IeInfo> ParseIes(ByteView ies, int primary_mhz) {
     offset += 2 + len;
     switch (id) {
       case 0:  // SSID; the first one counts (a probe response repeats nothing)
-        if (!have_ssid) info.ssid.assign(body.begin(), body.end());
+        if (!have_ssid) {
+          info.ssid = EscapeText({reinterpret_cast<const char*>(body.data()), body.size()});
+        }
         have_ssid = true;
         break;
       case 61:  // HT Operation

@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/mac.h"
@@ -207,6 +208,11 @@ GenlMessage BuildGetInterfaces();
 GenlMessage BuildGetWiphy(std::optional<uint32_t> wiphy);  // split dump
 GenlMessage BuildTriggerScan(uint32_t ifindex, const std::vector<int>& freqs_mhz, bool active);
 GenlMessage BuildGetScan(uint32_t ifindex);
+
+// Bytes from the kernel as text that JSON and D-Bus accept (an SSID is any 32 octets, a firmware
+// version any 32 chars): printable ASCII and well-formed UTF-8 are kept, and every other byte
+// (controls, NUL, a broken sequence, and '\' itself) is written \xNN, as iw writes SSIDs.
+std::string EscapeText(std::string_view bytes);
 
 // Names for logs and errors.
 const char* CommandName(uint8_t cmd);

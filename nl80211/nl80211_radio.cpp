@@ -163,7 +163,7 @@ void Nl80211Radio::SelectInterface(double now_s) {
     // Unreadable (a driver without ethtool support) leaves it empty: offsets are then not tied
     // to a device.
     auto info = factory_->ReadDriverInfo(iface_->name);
-    identity_ = info ? core::DeviceIdentity{info->driver + " " + info->firmware, ""}
+    identity_ = info ? core::DeviceIdentity{EscapeText(info->driver + " " + info->firmware), ""}
                      : core::DeviceIdentity{"", info.error().message};
   }
   unavailable_reason_.clear();

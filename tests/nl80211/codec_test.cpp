@@ -178,6 +178,27 @@ TEST(InterfaceCodecTest, RejectsMissingIfindexAndShortMac) {
             "NEW_INTERFACE interface: NL80211_ATTR_MAC: MAC address with 4 bytes (want 6)");
 }
 
+// An SSID is any 32 octets: what is not text reaches the replay writer, the state file and D-Bus
+// escaped, for nlohmann::json and sd-bus refuse broken UTF-8.
+TEST(ScanCodecTest, AnSsidThatIsNotTextIsEscapedAsIwPrintsIt) {
+  EXPECT_EQ(EscapeText("rttloc-test"), "rttloc-test");
+  EXPECT_EQ(EscapeText("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x93\xb6"),
+            "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x93\xb6");  // UTF-8 stays
+  EXPECT_EQ(EscapeText("caf\xe9"), "caf\\xe9");            // Latin-1
+  EXPECT_EQ(EscapeText(std::string("a\0b\n\x7f\\", 6)), "a\\x00b\\x0a\\x7f\\x5c");
+  EXPECT_EQ(EscapeText("\xc0\xaf"), "\\xc0\\xaf");                    // overlong '/'
+  EXPECT_EQ(EscapeText("\xed\xa0\x80"), "\\xed\\xa0\\x80");           // a surrogate
+  EXPECT_EQ(EscapeText("\xf4\x90\x80\x80"), "\\xf4\\x90\\x80\\x80");  // above U+10FFFF
+  EXPECT_EQ(EscapeText("\xe2\x82"), "\\xe2\\x82");                    // cut short
+
+  IeSpec spec;
+  spec.ssid = "Caf\xe9";
+  auto bss = ParseScanResult(
+      testing::ScanResultMessage(4, "02:00:00:00:00:00", 2412, -3000, BuildIes(spec)));
+  ASSERT_TRUE(bss.has_value()) << bss.error().ToString();
+  EXPECT_EQ(bss->bss.ssid, "Caf\\xe9");
+}
+
 TEST(InterfaceCodecTest, TruncationsFailOrParse) {
   const GenlMessage m = testing::InterfaceMessage(7, "wlan2", 2);
   EXPECT_GT(FailingPrefixes(m, [](const GenlMessage& x) { return ParseInterface(x); }), 0);

@@ -522,6 +522,15 @@ TEST_F(Nl80211RadioTest, TheIdentityIsTheChosenInterfacesDriverAndFirmware) {
   EXPECT_EQ(kernel_.driver_info_reads, 2);
 }
 
+TEST_F(Nl80211RadioTest, AFirmwareVersionThatIsNotTextIsEscaped) {
+  SetUpKernel();
+  kernel_.driver_info = DriverInfo{"iwlwifi", "72.daa\xff\x01"};
+  Make();
+  Events(now_ + 2.0);
+  ASSERT_EQ(radio_->Health().availability, core::RadioAvailability::kAvailable);
+  EXPECT_EQ(radio_->Identity(), (core::DeviceIdentity{"iwlwifi 72.daa\\xff\\x01", ""}));
+}
+
 TEST_F(Nl80211RadioTest, AFailedDiscoveryKeepsTheReasonTheDeviceWasLostFor) {
   SetUpKernel();
   Make();
