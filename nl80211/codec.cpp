@@ -461,7 +461,8 @@ core::Result<void> MergeWiphyMessage(const GenlMessage& message,
   const uint32_t index = attrs.U32(NL80211_ATTR_WIPHY);
   WiphyInfo& wiphy = wiphys[index];
   wiphy.index = index;
-  if (attrs.Has(NL80211_ATTR_WIPHY_NAME)) wiphy.name = attrs.String(NL80211_ATTR_WIPHY_NAME);
+  if (attrs.Has(NL80211_ATTR_WIPHY_NAME))
+    wiphy.name = EscapeText(attrs.String(NL80211_ATTR_WIPHY_NAME));
   if (attrs.Has(NL80211_ATTR_EXT_FEATURES)) {
     ByteView raw = attrs.Bytes(NL80211_ATTR_EXT_FEATURES);
     wiphy.ext_features.assign(raw.begin(), raw.end());
@@ -486,7 +487,8 @@ core::Result<InterfaceInfo> ParseInterface(const GenlMessage& message) {
       auto attrs, AttrSet::Parse(message.attrs, kInterfaceRules, Where("interface", message.cmd)));
   InterfaceInfo info;
   info.ifindex = attrs.U32(NL80211_ATTR_IFINDEX);
-  info.name = attrs.String(NL80211_ATTR_IFNAME);
+  info.kernel_name = attrs.String(NL80211_ATTR_IFNAME);
+  info.name = EscapeText(info.kernel_name);
   info.wiphy = attrs.U32(NL80211_ATTR_WIPHY);
   if (attrs.Has(NL80211_ATTR_WDEV)) info.wdev = attrs.U64(NL80211_ATTR_WDEV);
   if (attrs.Has(NL80211_ATTR_MAC)) info.address = attrs.Mac(NL80211_ATTR_MAC);

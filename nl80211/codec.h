@@ -67,7 +67,7 @@ struct FtmCapabilities {
 
 struct WiphyInfo {
   uint32_t index = 0;
-  std::string name;
+  std::string name;                    // as text (EscapeText)
   bool pmsr = false;                   // NL80211_ATTR_PEER_MEASUREMENTS present at all
   std::optional<FtmCapabilities> ftm;  // present: the wiphy is an FTM initiator
   Bytes ext_features;
@@ -81,7 +81,8 @@ core::Result<FtmCapabilities> ParsePmsrCapabilities(ByteView nest);
 
 struct InterfaceInfo {
   uint32_t ifindex = 0;
-  std::string name;
+  std::string name;         // as text (EscapeText): a Linux name may hold any byte but '/', ':'
+  std::string kernel_name;  // and white space; these are the bytes, for ioctls and Interface=
   uint32_t wiphy = 0;
   uint64_t wdev = 0;
   core::MacAddress address;

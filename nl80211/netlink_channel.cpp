@@ -135,7 +135,8 @@ class NetlinkChannelFactory final : public ChannelFactory {
 
   core::Result<DriverInfo> ReadDriverInfo(const std::string& name) override {
     if (name.empty() || name.size() >= IFNAMSIZ) {
-      return MakeError(ErrorCode::kInvalidArgument, "bad interface name '" + name + "'");
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "bad interface name '" + EscapeText(name) + "'");
     }
     // Any socket carries the ioctl to the device; a netlink one is what the unit's
     // RestrictAddressFamilies allows (ethtool itself falls back to it).
@@ -150,9 +151,10 @@ class NetlinkChannelFactory final : public ChannelFactory {
     const int saved_errno = errno;
     close(fd);
     if (result < 0) {
-      return MakeError(ErrorCode::kIo,
-                       "ETHTOOL_GDRVINFO on " + name + ": " + std::string(strerror(saved_errno)),
-                       saved_errno);
+      return MakeError(
+          ErrorCode::kIo,
+          "ETHTOOL_GDRVINFO on " + EscapeText(name) + ": " + std::string(strerror(saved_errno)),
+          saved_errno);
     }
     return DriverInfo{
         std::string(info.driver, strnlen(info.driver, sizeof info.driver)),

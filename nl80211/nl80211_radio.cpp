@@ -143,7 +143,7 @@ void Nl80211Radio::SelectInterface(double now_s) {
   for (const InterfaceInfo& i : ifaces_) {
     if (i.iftype != NL80211_IFTYPE_STATION) continue;
     if (!options_.interface.empty()) {
-      if (i.name == options_.interface) chosen = &i;
+      if (i.kernel_name == options_.interface || i.name == options_.interface) chosen = &i;
       continue;
     }
     if (!chosen || (has_ftm(i) && !has_ftm(*chosen))) chosen = &i;
@@ -151,9 +151,9 @@ void Nl80211Radio::SelectInterface(double now_s) {
   const bool changed = !chosen || !iface_ || iface_->ifindex != chosen->ifindex;
   if (!chosen) {
     iface_.reset();
-    unavailable_reason_ = options_.interface.empty()
-                              ? "no Wi-Fi station interface"
-                              : "no Wi-Fi station interface named " + options_.interface;
+    unavailable_reason_ = options_.interface.empty() ? "no Wi-Fi station interface"
+                                                     : "no Wi-Fi station interface named " +
+                                                           EscapeText(options_.interface);
     next_reprobe_s_ = now_s + options_.reprobe_interval_s;
     return;
   }
@@ -162,7 +162,7 @@ void Nl80211Radio::SelectInterface(double now_s) {
     bss_.clear();
     // Unreadable (a driver without ethtool support) leaves it empty: offsets are then not tied
     // to a device.
-    auto info = factory_->ReadDriverInfo(iface_->name);
+    auto info = factory_->ReadDriverInfo(iface_->kernel_name);
     identity_ = info ? core::DeviceIdentity{EscapeText(info->driver + " " + info->firmware), ""}
                      : core::DeviceIdentity{"", info.error().message};
   }

@@ -1,7 +1,8 @@
 #!/bin/sh
 # Checks on bookworm's 6.1, whose mac80211_hwsim has no peer measurement: the scan path and its IEs,
-# the split wiphy dump, the documented `unsupported` state, and the kernel's -EOPNOTSUPP.
-echo "CHECKS 4"
+# the split wiphy dump, the documented `unsupported` state, the kernel's -EOPNOTSUPP, and an
+# interface name that is not UTF-8.
+echo "CHECKS 5"
 . /etc/guest-lib.sh
 
 insmod /lib/modules/mac80211_hwsim.ko radios=2
@@ -48,3 +49,30 @@ if [ "$ok" -eq 1 ]; then pass "$name"; else fail "$name" "see above"; sed 's/^/I
 rttloc-kprobe --iface wlan1 raw 02:00:00:00:00:00 2412 20 >/tmp/raw.txt 2>&1
 check "6.1 PEER_MEASUREMENT_START is refused with EOPNOTSUPP" /tmp/raw.txt \
   'reason: PEER_MEASUREMENT_START: Operation not supported \(-95\)'
+
+# Linux names may hold any byte but '/', ':' and white space; D-Bus refuses broken UTF-8. The name
+# is shown escaped (the probe's device line, the Device object and Manager.StateReason) and still
+# works as the bytes it is (--iface, the ethtool ioctl).
+odd=$(printf 'wl\351n1')
+ip link set wlan1 down && ip link set wlan1 name "$odd" && ip link set "$odd" up
+sleep 1
+name="6.1 an interface whose name is not UTF-8 is shown escaped"
+ok=1
+rttloc-kprobe --iface "$odd" device >/tmp/odd.txt 2>&1
+grep -qE '^device wl\\xe9n1 ifindex [0-9]+ ' /tmp/odd.txt || { ok=0; sed 's/^/INFO   /' /tmp/odd.txt; }
+if have_daemon; then
+  if start_daemon; then
+    sleep 2
+    dname=$(prop "/org/rttloc/Locator1/Device/$(cat "/sys/class/net/$odd/ifindex")" Device Name)
+    reason=$(prop /org/rttloc/Locator1 Manager StateReason)
+    echo "INFO busctl: Device.Name $dname; Manager.StateReason $reason"
+    echo "$dname" | grep -qE '^s "wl\\+xe9n1"$' || ok=0
+    echo "$reason" | grep -qE 'wl\\+xe9n1 \(phy1\): the driver offers no FTM initiator' || ok=0
+    grep -q 'ETHTOOL_GDRVINFO' /tmp/rttlocd.log && { ok=0; grep 'ETHTOOL' /tmp/rttlocd.log | sed 's/^/INFO   /'; }
+    stop_daemon
+  else
+    ok=0
+  fi
+  name="$name (rttlocd over D-Bus too)"
+fi
+if [ "$ok" -eq 1 ]; then pass "$name"; else fail "$name" "see above"; sed 's/^/INFO   rttlocd: /' /tmp/rttlocd.log 2>/dev/null | tail -15; fi

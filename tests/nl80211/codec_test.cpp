@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <linux/nl80211.h>
 
+#include <map>
+
 #include "tests/nl80211/kernel_messages.h"
 
 namespace rttloc::nl80211 {
@@ -159,6 +161,18 @@ TEST(InterfaceCodecTest, ParsesNameWiphyAddressAndType) {
   EXPECT_EQ(info->address.ToString(), "42:00:00:00:02:00");
   EXPECT_EQ(info->iftype, static_cast<uint32_t>(NL80211_IFTYPE_STATION));
   EXPECT_EQ(info->wdev, 0x200000001ull);
+}
+
+TEST(InterfaceCodecTest, ANameThatIsNotTextIsEscapedAndItsBytesKept) {
+  auto info = ParseInterface(testing::InterfaceMessage(7, "wl\xe9n\x01", 2, "42:00:00:00:02:00"));
+  ASSERT_TRUE(info.has_value()) << info.error().ToString();
+  EXPECT_EQ(info->name, "wl\\xe9n\\x01");
+  EXPECT_EQ(info->kernel_name, "wl\xe9n\x01");
+  std::map<uint32_t, WiphyInfo> wiphys;
+  for (const GenlMessage& m : testing::WiphyDump(2, "ph\xffy2", std::nullopt)) {
+    ASSERT_TRUE(MergeWiphyMessage(m, wiphys).has_value());
+  }
+  EXPECT_EQ(wiphys[2].name, "ph\\xffy2");
 }
 
 TEST(InterfaceCodecTest, RejectsMissingIfindexAndShortMac) {

@@ -112,6 +112,7 @@ class FakeKernel {
   int open_sessions = 0;
   std::optional<DriverInfo> driver_info = DriverInfo{"fakewifi", "1.0"};  // nullopt: refused
   int driver_info_reads = 0;
+  std::string driver_info_name;  // the interface name the last read was for
   std::map<int, FakeChannel*> channels;
 
   std::vector<Sent> SentCommands(uint8_t cmd) const {
@@ -208,6 +209,7 @@ class FakeFactory final : public ChannelFactory {
   }
   core::Result<DriverInfo> ReadDriverInfo(const std::string& name) override {
     ++kernel_->driver_info_reads;
+    kernel_->driver_info_name = name;
     if (!kernel_->driver_info) {
       return core::MakeError(core::ErrorCode::kIo, "ETHTOOL_GDRVINFO on " + name + ": refused");
     }

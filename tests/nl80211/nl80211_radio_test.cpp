@@ -531,6 +531,32 @@ TEST_F(Nl80211RadioTest, AFirmwareVersionThatIsNotTextIsEscaped) {
   EXPECT_EQ(radio_->Identity(), (core::DeviceIdentity{"iwlwifi 72.daa\\xff\\x01", ""}));
 }
 
+// A Linux interface name may hold any byte but '/', ':' and white space: it is published (D-Bus
+// refuses broken UTF-8) and logged escaped, and goes to the ethtool ioctl as the kernel gave it.
+TEST_F(Nl80211RadioTest, AnInterfaceNameThatIsNotTextIsShownEscapedAndUsedAsItIs) {
+  SetUpKernel(std::nullopt);
+  kernel_.interfaces[1] = testing::InterfaceMessage(kIfindex, "wl\xe9n2", 2, "02:00:00:00:02:00");
+  kernel_.wiphy_parts = testing::WiphyDump(2, "ph\xffy2", std::nullopt);
+  for (const char* configured : {"wl\xe9n2", "wl\\xe9n2"}) {  // Interface= as bytes or as shown
+    Nl80211Options options;
+    options.interface = configured;
+    Make(options);
+    ASSERT_TRUE(radio_->Interface().has_value()) << configured;
+    EXPECT_EQ(radio_->Interface()->name, "wl\\xe9n2");
+    EXPECT_EQ(kernel_.driver_info_name, "wl\xe9n2");
+    auto devices = radio_->Devices();
+    ASSERT_EQ(devices.size(), 1u);
+    EXPECT_EQ(devices[0].name, "wl\\xe9n2");
+    EXPECT_EQ(radio_->Health().reason,
+              "wl\\xe9n2 (ph\\xffy2): the driver offers no FTM initiator (no peer-measurement "
+              "capability in the wiphy dump)");
+  }
+  Nl80211Options other;
+  other.interface = "n\xe9";
+  Make(other);
+  EXPECT_EQ(radio_->Health().reason, "no Wi-Fi station interface named n\\xe9");
+}
+
 TEST_F(Nl80211RadioTest, AFailedDiscoveryKeepsTheReasonTheDeviceWasLostFor) {
   SetUpKernel();
   Make();
