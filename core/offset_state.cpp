@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <map>
+#include <utility>
 
 #include "core/json_reader.h"
 
@@ -279,13 +280,18 @@ std::vector<LearnedP0> RestorableP0s(const Site& site, const std::vector<StoredP
 
 void PutDeviceOffsets(OffsetState& state, const std::string& device, uint64_t written_usec,
                       const std::vector<LearnedOffset>& offsets, std::vector<StoredP0> rssi_p0) {
+  PutDeviceOffsets(state, {device, written_usec, offsets, std::move(rssi_p0)});
+}
+
+void PutDeviceOffsets(OffsetState& state, DeviceOffsets entry) {
+  entry.offsets = PersistableOffsets(entry.offsets);
   auto it = std::find_if(state.devices.begin(), state.devices.end(),
-                         [&](const DeviceOffsets& entry) { return entry.device == device; });
-  if (it == state.devices.end())
-    it = state.devices.insert(state.devices.end(), {device, 0, {}, {}});
-  it->written_usec = written_usec;
-  it->offsets = PersistableOffsets(offsets);
-  it->rssi_p0 = std::move(rssi_p0);
+                         [&](const DeviceOffsets& e) { return e.device == entry.device; });
+  if (it == state.devices.end()) {
+    state.devices.push_back(std::move(entry));
+  } else {
+    *it = std::move(entry);
+  }
   while (state.devices.size() > kMaxStoredDevices) {
     state.devices.erase(std::min_element(state.devices.begin(), state.devices.end(),
                                          [](const DeviceOffsets& a, const DeviceOffsets& b) {

@@ -72,6 +72,7 @@ DeviceOffsets* FindDeviceOffsets(OffsetState& state, const std::string& device);
 void PutDeviceOffsets(OffsetState& state, const std::string& device, uint64_t written_usec,
                       const std::vector<LearnedOffset>& offsets,
                       std::vector<StoredP0> rssi_p0 = {});
+void PutDeviceOffsets(OffsetState& state, DeviceOffsets entry);
 
 // What is worth keeping of a pipeline's offsets: the ones learned here (initialised, learned or
 // restored), not the site's nor a bare prior.

@@ -117,6 +117,17 @@ void Pipeline::ForgetLearned() {
   rssi_calibrator_ = RssiCalibrator(site_, map_, rssi_model_, options_.rssi.calibration);
 }
 
+size_t Pipeline::RestoreLearned(const DeviceOffsets& stored) {
+  RestoreOffsets(stored.offsets);
+  const std::vector<LearnedP0> p0s = RestorableP0s(site_, stored.rssi_p0);
+  RestoreRssiP0s(p0s);
+  return p0s.size();
+}
+
+DeviceOffsets Pipeline::Learned(const std::string& device, uint64_t written_usec) const {
+  return {device, written_usec, PersistableOffsets(Offsets()), StoreP0s(site_, RssiP0s())};
+}
+
 std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
   aps_.OnScan(event);
   // One level per (AP, band family): the mean of its fresh BSSIDs' (one radio, one channel).

@@ -18,6 +18,7 @@
 #include "core/grid_posterior.h"
 #include "core/multilateration.h"
 #include "core/observation_model.h"
+#include "core/offset_state.h"
 #include "core/offsets.h"
 #include "core/radio.h"
 #include "core/rssi_calibration.h"
@@ -129,6 +130,11 @@ class Pipeline {
   std::vector<LearnedP0> RssiP0s() const { return rssi_calibrator_.Learned(); }
   // Takes P0s learned by an earlier run with the same Wi-Fi device.
   void RestoreRssiP0s(const std::vector<LearnedP0>& p0s) { rssi_calibrator_.Restore(p0s); }
+  // What the state file keeps for one Wi-Fi device (core/offset_state.h), taken back: the offsets,
+  // and the P0s of APs the site still has at the same place. Returns how many P0s that was.
+  size_t RestoreLearned(const DeviceOffsets& stored);
+  // What it has learned, as the state file keeps it for `device`.
+  DeviceOffsets Learned(const std::string& device, uint64_t written_usec) const;
   const PipelineOptions& options() const { return options_; }
   const std::optional<Fix>& last_fix() const { return last_fix_; }
   const PipelineCounters& counters() const { return counters_; }

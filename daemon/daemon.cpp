@@ -551,11 +551,7 @@ void Daemon::SyncOffsets() {
 
 std::string Daemon::OffsetsFingerprint() const {
   if (!engine_) return {};
-  const core::Pipeline& pipeline = *engine_->pipeline;
-  return core::OffsetStateToJson({site_name_,
-                                  0,
-                                  {{"", 0, core::PersistableOffsets(pipeline.Offsets()),
-                                    core::StoreP0s(pipeline.site(), pipeline.RssiP0s())}}});
+  return core::OffsetStateToJson({site_name_, 0, {engine_->pipeline->Learned("", 0)}});
 }
 
 Result<uint32_t> Daemon::ForgetOffsets() {

@@ -14,13 +14,6 @@ std::string DeviceList(const core::OffsetState& state) {
   return out;
 }
 
-// The pipeline's learning as `device`'s.
-void Put(core::OffsetState& state, const std::string& device, const core::Pipeline& pipeline,
-         uint64_t now_usec) {
-  core::PutDeviceOffsets(state, device, now_usec, pipeline.Offsets(),
-                         core::StoreP0s(pipeline.site(), pipeline.RssiP0s()));
-}
-
 }  // namespace
 
 OffsetBook::OffsetBook(core::OffsetState stored, std::string source)
@@ -37,7 +30,7 @@ OffsetBook::Change OffsetBook::Sync(const std::optional<std::string>& device,
       if (!device->empty()) device_ = *device;
       return change;
     }
-    Put(stored_, *device_, pipeline, now_usec);
+    core::PutDeviceOffsets(stored_, pipeline.Learned(*device_, now_usec));
     change.warnings.push_back("the Wi-Fi device changed from '" + *device_ + "' to '" + *device +
                               "': what was learned is kept for the former, and learning starts "
                               "again from what is known of the latter");
@@ -65,10 +58,9 @@ OffsetBook::Change OffsetBook::Sync(const std::optional<std::string>& device,
     entry->device = *device;
     change.stored_changed = true;
   }
-  pipeline.RestoreOffsets(entry->offsets);
-  const std::vector<core::LearnedP0> p0s = core::RestorableP0s(pipeline.site(), entry->rssi_p0);
-  pipeline.RestoreRssiP0s(p0s);
-  if (!p0s.empty()) line += ", and " + std::to_string(p0s.size()) + " RSSI P0s";
+  if (const size_t p0s = pipeline.RestoreLearned(*entry); p0s > 0) {
+    line += ", and " + std::to_string(p0s) + " RSSI P0s";
+  }
   change.infos.push_back(line);
   return change;
 }
@@ -87,7 +79,7 @@ core::OffsetState OffsetBook::ToSave(const core::Pipeline& pipeline, uint64_t no
   core::OffsetState state = stored_;
   state.site_name = pipeline.site().name;
   state.written_usec = now_usec;
-  if (device_) Put(state, *device_, pipeline, now_usec);
+  if (device_) core::PutDeviceOffsets(state, pipeline.Learned(*device_, now_usec));
   return state;
 }
 

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/evaluation.h"
@@ -125,7 +126,7 @@ int Run(const EvaluateArgs& args) {
   };
   nlohmann::json offsets = nlohmann::json::array();  // in use at the end of the last replay
   std::vector<core::LearnedOffset> last_offsets;
-  std::vector<core::StoredP0> last_p0s;
+  core::DeviceOffsets last_learned;
   std::string last_device;
   nlohmann::json per_replay = nlohmann::json::array();
   if (!args.json) {
@@ -161,8 +162,7 @@ int Run(const EvaluateArgs& args) {
     }
     if (const core::DeviceOffsets* device =
             stored ? core::FindDeviceOffsets(*stored, last_device) : nullptr) {
-      (*session)->pipeline().RestoreOffsets(device->offsets);
-      (*session)->pipeline().RestoreRssiP0s(core::RestorableP0s(*site, device->rssi_p0));
+      (*session)->pipeline().RestoreLearned(*device);
     } else if (stored && !stored->devices.empty()) {
       std::fprintf(stderr,
                    "rttloc evaluate: warning: %s: %s holds no offsets of its Wi-Fi device '%s': "
@@ -196,7 +196,7 @@ int Run(const EvaluateArgs& args) {
     item["within_accuracy"] = fraction(replay_within, replay_scored);
     offsets = nlohmann::json::array();
     last_offsets = (*session)->pipeline().Offsets();
-    last_p0s = core::StoreP0s(*site, (*session)->pipeline().RssiP0s());
+    last_learned = (*session)->pipeline().Learned(last_device, 0);
     for (const core::LearnedOffset& offset : last_offsets) {
       offsets.push_back({{"oui", offset.key.oui.ToString()},
                          {"band", std::string(core::SubBandName(offset.key.band))},
@@ -244,7 +244,8 @@ int Run(const EvaluateArgs& args) {
     const auto now_usec = std::chrono::duration_cast<std::chrono::microseconds>(
         std::chrono::system_clock::now().time_since_epoch());
     core::OffsetState state{site->name, static_cast<uint64_t>(now_usec.count()), {}};
-    core::PutDeviceOffsets(state, last_device, state.written_usec, last_offsets, last_p0s);
+    last_learned.written_usec = state.written_usec;
+    core::PutDeviceOffsets(state, std::move(last_learned));
     if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(state));
         !written) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", written.error().ToString().c_str());
