@@ -119,6 +119,10 @@ target_link_libraries(rttloc_nl80211 PUBLIC rttloc::core PRIVATE PkgConfig::LIBN
 add_library(rttloc_config STATIC daemon/config.cpp)
 target_link_libraries(rttloc_config PUBLIC rttloc::core PRIVATE PkgConfig::INIH rttloc_flags)
 
+# Learned offsets per Wi-Fi device, as rttlocd keeps them and rttloc evaluate replays them.
+add_library(rttloc_offset_book STATIC daemon/offset_book.cpp)
+target_link_libraries(rttloc_offset_book PUBLIC rttloc::core PRIVATE rttloc_flags)
+
 add_executable(rttloc
   daemon/rttloc_calibrate.cpp
   daemon/rttloc_evaluate.cpp
@@ -127,7 +131,8 @@ add_executable(rttloc
   daemon/rttloc_render.cpp
   daemon/rttloc_simulate.cpp
 )
-target_link_libraries(rttloc PRIVATE rttloc::core rttloc_config CLI11::CLI11 rttloc_flags)
+target_link_libraries(rttloc PRIVATE rttloc::core rttloc_config rttloc_offset_book CLI11::CLI11
+                                     rttloc_flags)
 install(TARGETS rttloc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # systemd/: the sd-event loop, sd_notify and the D-Bus service. Its headers use sd-bus types, so
@@ -148,14 +153,13 @@ add_library(rttloc_daemon STATIC
   daemon/backend.cpp
   daemon/daemon.cpp
   daemon/georef.cpp
-  daemon/offset_book.cpp
   daemon/snapshot.cpp
   daemon/state_store.cpp
 )
 target_compile_definitions(rttloc_daemon PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}"
                                                  RTTLOC_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}")
 target_link_libraries(rttloc_daemon PUBLIC rttloc::core rttloc::systemd rttloc::nl80211
-                                           rttloc_config
+                                           rttloc_config rttloc_offset_book
                                     PRIVATE rttloc_flags)
 add_executable(rttlocd daemon/rttlocd.cpp)
 target_compile_definitions(rttlocd PRIVATE RTTLOC_VERSION="${PROJECT_VERSION}")

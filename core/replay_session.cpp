@@ -19,7 +19,8 @@ ReplaySession::ReplaySession(std::unique_ptr<Pipeline> pipeline, Replay replay,
       radio_(std::move(replay)),
       locator_(*pipeline_, radio_, locator, std::move(clock_ms)) {}
 
-bool ReplaySession::RunUntil(double until_s) {
+bool ReplaySession::Run(double until_s, bool stop_at_device_change) {
+  const std::string device_at_start = stop_at_device_change ? radio_.device() : std::string();
   int stuck = 0;  // Advance calls without the clock moving: a scheduling bug must not hang a tool
   while (true) {
     const std::optional<double> wakeup = locator_.NextWakeup();
@@ -41,6 +42,7 @@ bool ReplaySession::RunUntil(double until_s) {
     }
     update_ms_.insert(update_ms_.end(), step.update_ms.begin(), step.update_ms.end());
     for (Error& error : step.errors) radio_errors_.push_back(std::move(error));
+    if (stop_at_device_change && radio_.device() != device_at_start) return true;
   }
 }
 

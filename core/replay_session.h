@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "core/evaluation.h"
@@ -31,8 +32,11 @@ class ReplaySession {
 
   // Runs until the virtual clock passes `until_s` (or the recording ends); returns false at the
   // end.
-  bool RunUntil(double until_s);
+  bool RunUntil(double until_s) { return Run(until_s, false); }
   void RunToEnd() { RunUntil(1e300); }
+  // Runs until the recording's Wi-Fi device (its device lines) changes, after the step that read
+  // the change, as rttlocd would see it; returns false at the end.
+  bool RunToDeviceChange() { return Run(1e300, true); }
 
   const std::vector<ScoredFix>& fixes() const { return fixes_; }
   const std::vector<double>& update_ms() const { return update_ms_; }
@@ -41,10 +45,13 @@ class ReplaySession {
   const Pipeline& pipeline() const { return *pipeline_; }
   Pipeline& pipeline() { return *pipeline_; }  // to restore offsets before running, say
   double now_s() const { return now_s_; }
+  // The Wi-Fi device the recording is at; empty when it does not say.
+  const std::string& device() const { return radio_.device(); }
 
  private:
   ReplaySession(std::unique_ptr<Pipeline> pipeline, Replay replay, const LocatorOptions& locator,
                 std::function<double()> clock_ms);
+  bool Run(double until_s, bool stop_at_device_change);
 
   std::unique_ptr<Pipeline> pipeline_;
   TruthTrack truth_;

@@ -15,6 +15,7 @@
 #include "core/replay_session.h"
 #include "core/site.h"
 #include "daemon/config.h"
+#include "daemon/offset_book.h"
 #include "daemon/rttloc_commands.h"
 
 namespace rttloc::daemon {
@@ -126,8 +127,11 @@ int Run(const EvaluateArgs& args) {
   };
   nlohmann::json offsets = nlohmann::json::array();  // in use at the end of the last replay
   std::vector<core::LearnedOffset> last_offsets;
-  core::DeviceOffsets last_learned;
-  std::string last_device;
+  core::OffsetState to_save;  // of the last replay
+  const auto now_usec =
+      static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                std::chrono::system_clock::now().time_since_epoch())
+                                .count());
   nlohmann::json per_replay = nlohmann::json::array();
   if (!args.json) {
     std::printf("%-28s %7s %8s %8s %8s %8s %8s %9s %9s\n", "replay", "fixes", "median", "p90",
@@ -151,29 +155,35 @@ int Run(const EvaluateArgs& args) {
                    "(is it the site the replay was made for?)\n",
                    path.c_str(), heard.size(), site->name.c_str());
     }
-    // The offsets of the device the recording starts with; of the latest device when it does
-    // not say (as rttlocd does).
-    last_device = replay->FirstDevice();
     auto session = core::ReplaySession::Create(*site, std::move(*replay), config.pipeline,
                                                config.locator, SteadyMs);
     if (!session) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", session.error().ToString().c_str());
       return 1;
     }
-    if (const core::DeviceOffsets* device =
-            stored ? core::FindDeviceOffsets(*stored, last_device) : nullptr) {
-      (*session)->pipeline().RestoreLearned(*device);
-    } else if (stored && !stored->devices.empty()) {
-      std::fprintf(stderr,
-                   "rttloc evaluate: warning: %s: %s holds no offsets of its Wi-Fi device '%s': "
-                   "learning starts from nothing\n",
-                   path.c_str(), args.state.c_str(), last_device.c_str());
-    }
-    (*session)->RunToEnd();
-    for (const core::StaleOffset& stale : (*session)->pipeline().TakeStaleOffsets()) {
-      std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(),
-                   core::StaleOffsetMessage(stale).c_str());
-    }
+    // As rttlocd keeps learned offsets (docs/daemon.md "Learned offsets"): each Wi-Fi device the
+    // recording names starts from its own, and what was learned with one is kept for it.
+    OffsetBook book(stored.value_or(core::OffsetState{site->name, 0, {}}), args.state);
+    const auto stale_offsets = [&] {
+      for (const core::StaleOffset& stale : (*session)->pipeline().TakeStaleOffsets()) {
+        std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(),
+                     core::StaleOffsetMessage(stale).c_str());
+      }
+    };
+    const auto sync = [&] {
+      stale_offsets();  // before a device change forgets them
+      const OffsetBook::Change change =
+          book.Sync((*session)->device(), (*session)->pipeline(), now_usec);
+      for (const std::string& warning : change.warnings) {
+        std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(), warning.c_str());
+      }
+      for (const std::string& info : change.infos) {
+        std::fprintf(stderr, "rttloc evaluate: %s: %s\n", path.c_str(), info.c_str());
+      }
+    };
+    sync();
+    while ((*session)->RunToDeviceChange()) sync();
+    stale_offsets();
     for (const core::Error& error : (*session)->radio_errors()) {
       std::fprintf(stderr, "rttloc evaluate: %s: %s\n", path.c_str(), error.ToString().c_str());
     }
@@ -196,7 +206,7 @@ int Run(const EvaluateArgs& args) {
     item["within_accuracy"] = fraction(replay_within, replay_scored);
     offsets = nlohmann::json::array();
     last_offsets = (*session)->pipeline().Offsets();
-    last_learned = (*session)->pipeline().Learned(last_device, 0);
+    to_save = book.ToSave((*session)->pipeline(), now_usec);
     for (const core::LearnedOffset& offset : last_offsets) {
       offsets.push_back({{"oui", offset.key.oui.ToString()},
                          {"band", std::string(core::SubBandName(offset.key.band))},
@@ -241,12 +251,7 @@ int Run(const EvaluateArgs& args) {
     }
   }
   if (!args.save_state.empty()) {
-    const auto now_usec = std::chrono::duration_cast<std::chrono::microseconds>(
-        std::chrono::system_clock::now().time_since_epoch());
-    core::OffsetState state{site->name, static_cast<uint64_t>(now_usec.count()), {}};
-    last_learned.written_usec = state.written_usec;
-    core::PutDeviceOffsets(state, std::move(last_learned));
-    if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(state));
+    if (auto written = core::WriteFileText(args.save_state, core::OffsetStateToJson(to_save));
         !written) {
       std::fprintf(stderr, "rttloc evaluate: %s\n", written.error().ToString().c_str());
       return 1;

@@ -135,9 +135,55 @@ with tempfile.TemporaryDirectory() as work:
     result = run("evaluate", "--site", blind_site, "--replay", named_replay, "--json", "--state",
                  other_state)
     check(json.loads(result.stdout)["fixes"] == first["fixes"] and
-          "holds no offsets of its Wi-Fi device 'iwlwifi 72.daa05125.0'" in result.stderr,
+          f"{other_state} holds no offsets learned with Wi-Fi device 'iwlwifi 72.daa05125.0' "
+          "(only with 'ath11k_pci WLAN.HSP.1.1', which are kept)" in result.stderr,
           f"evaluate --state does not start a recording from another device's offsets: "
           f"{result.stderr.strip()!r}")
+    # A recording whose Wi-Fi device changes midway (a card swapped while rttlocd ran) is replayed
+    # as rttlocd replays it: each device starts from its own offsets, what was learned with the
+    # first is kept for it, and --save-state keeps both.
+    first_device, second_device = "iwlwifi 72.daa05125.0", "ath11k_pci WLAN.HSP.1.1"
+    k = ("a0:b1:c2", "2g4", "one_sided")
+
+    def entry(offset_m):
+        return {"oui": k[0], "band": k[1], "mode": k[2], "offset_m": offset_m, "sd_m": 0.5,
+                "n": 1000, "source": "learned", "mismatch": False}
+    both_state = os.path.join(work, "both.json")
+    json.dump({"format": "rttloc-offsets", "version": 3, "site": saved["site"], "written_usec": 1,
+               "devices": [{"device": d, "written_usec": 1, "offsets": [entry(m)], "rssi_p0": []}
+                           for d, m in ((first_device, truth[k]),
+                                        (second_device, truth[k] + 3.0))]},
+              open(both_state, "w"))
+    swapped_replay = os.path.join(work, "swapped.replay.jsonl")
+    with open(swapped_replay, "w") as f:
+        f.write(lines[0] + "\n")
+        f.write(json.dumps({"t": first_t, "type": "device", "device": first_device}) + "\n")
+        events = lines[1:]
+        swap_at = next(i for i, e in enumerate(events) if json.loads(e)["t"] >= first_t + 15)
+        for i, event in enumerate(events):
+            if i == swap_at:
+                f.write(json.dumps({"t": json.loads(event)["t"], "type": "device",
+                                    "device": second_device}) + "\n")
+            f.write(event + "\n")
+    both_saved = os.path.join(work, "both-saved.json")
+    result = run("evaluate", "--site", blind_site, "--replay", swapped_replay, "--json", "--state",
+                 both_state, "--save-state", both_saved)
+    restored = [result.stderr.find(f"restored 1 learned offsets from {both_state} (Wi-Fi device "
+                                   f"'{d}')") for d in (first_device, second_device)]
+    change = result.stderr.find(f"warning: {swapped_replay}: the Wi-Fi device changed from "
+                                f"'{first_device}' to '{second_device}'")
+    at_end = {(o["oui"], o["band"], o["mode"]): o["offset_m"]
+              for o in json.loads(result.stdout)["offsets"]}
+    kept = {d["device"]: {(o["oui"], o["band"], o["mode"]): o["offset_m"] for o in d["offsets"]}
+            for d in json.load(open(both_saved))["devices"]}
+    # The second device's +3 m is learned down from for 15 s (its 1000 results weigh against
+    # some 300 new ones); the first device's learning alone would end near 0.
+    check(0 <= restored[0] < change < restored[1] and 1.5 < at_end[k] - truth[k] < 3.0 and
+          sorted(kept) == sorted([first_device, second_device]) and
+          abs(kept[first_device][k] - truth[k]) < 1.0 and kept[second_device][k] == at_end[k],
+          f"evaluate follows a recording's change of Wi-Fi device as rttlocd does (at the end "
+          f"{at_end[k] - truth[k]:+.2f} m, kept {kept.get(first_device, {}).get(k, 0) - truth[k]:+.2f}"
+          f" m for the first): {result.stderr.strip()!r}")
     other_replay = os.path.join(work, "other.replay.jsonl")
     open(other_replay, "w").write(open(named_replay).read().replace(
         "iwlwifi 72.daa05125.0", "ath11k_pci WLAN.HSP.1.1"))
