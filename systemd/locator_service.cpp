@@ -485,6 +485,42 @@ void EmitChanged(sd_bus* bus, const std::string& path, const char* interface,
         "PropertiesChanged");
 }
 
+// Makes `objects` hold `next`, telling the object manager's clients: InterfacesRemoved for an
+// object that went, while it can still be found; InterfacesAdded for a new one, once it can; and
+// for one that stayed, the properties `diff(old, new, names)` finds changed wait in `changed` for
+// the next flush. Returns whether any did.
+template <typename Key, typename Info, typename PathOf, typename Diff>
+bool Reconcile(sd_bus* bus, std::map<Key, Info>& objects, std::map<Key, Info> next,
+               std::map<Key, std::set<std::string>>& changed, PathOf path_of, Diff diff) {
+  for (auto it = objects.begin(); it != objects.end();) {
+    if (next.count(it->first) == 0) {
+      Check(sd_bus_emit_object_removed(bus, path_of(it->first).c_str()), "InterfacesRemoved");
+      changed.erase(it->first);
+      it = objects.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  bool any_changed = false;
+  for (auto& [key, info] : next) {
+    auto it = objects.find(key);
+    if (it == objects.end()) {
+      objects.emplace(key, std::move(info));
+      Check(sd_bus_emit_object_added(bus, path_of(key).c_str()), "InterfacesAdded");
+      continue;
+    }
+    std::set<std::string>& names = changed[key];
+    diff(it->second, info, names);
+    it->second = std::move(info);
+    if (names.empty()) {
+      changed.erase(key);
+    } else {
+      any_changed = true;
+    }
+  }
+  return any_changed;
+}
+
 }  // namespace
 
 LocatorService::LocatorService(sd_bus* bus, std::string version, Handlers handlers)
@@ -575,26 +611,8 @@ void LocatorService::SetAccessPoints(std::vector<AccessPointInfo> aps) {
     std::string key = ap.hex12;
     next.emplace(std::move(key), std::move(ap));
   }
-  // Withdrawn first, while the objects can still be found.
-  for (auto it = aps_.begin(); it != aps_.end();) {
-    if (next.count(it->first) == 0) {
-      Check(sd_bus_emit_object_removed(bus_, AccessPointPath(it->first).c_str()),
-            "InterfacesRemoved");
-      ap_changed_.erase(it->first);
-      it = aps_.erase(it);
-    } else {
-      ++it;
-    }
-  }
-  for (auto& [hex12, ap] : next) {
-    auto it = aps_.find(hex12);
-    if (it == aps_.end()) {
-      aps_.emplace(hex12, std::move(ap));
-      Check(sd_bus_emit_object_added(bus_, AccessPointPath(hex12).c_str()), "InterfacesAdded");
-      continue;
-    }
-    AccessPointInfo& old = it->second;
-    std::set<std::string>& changed = ap_changed_[hex12];
+  auto diff = [](const AccessPointInfo& old, const AccessPointInfo& ap,
+                 std::set<std::string>& changed) {
     AddIfChanged(changed, "FrequencyMHz", old.frequency_mhz, ap.frequency_mhz);
     AddIfChanged(changed, "Position", std::make_tuple(old.x_m, old.y_m, old.z_m),
                  std::make_tuple(ap.x_m, ap.y_m, ap.z_m));
@@ -605,36 +623,15 @@ void LocatorService::SetAccessPoints(std::vector<AccessPointInfo> aps) {
     AddIfChanged(changed, "LastSeenUSec", old.last_seen_usec, ap.last_seen_usec);
     AddIfChanged(changed, "LastRangeMeters", old.last_range_m, ap.last_range_m);
     AddIfChanged(changed, "State", old.state, ap.state);
-    old = std::move(ap);
-    if (changed.empty()) {
-      ap_changed_.erase(hex12);
-    } else {
-      MarkDirty();
-    }
-  }
+  };
+  if (Reconcile(bus_, aps_, std::move(next), ap_changed_, AccessPointPath, diff)) MarkDirty();
 }
 
 void LocatorService::SetDevices(std::vector<core::DeviceInfo> devices) {
   std::map<int, core::DeviceInfo> next;
   for (core::DeviceInfo& device : devices) next[device.ifindex] = std::move(device);
-  for (auto it = devices_.begin(); it != devices_.end();) {
-    if (next.count(it->first) == 0) {
-      Check(sd_bus_emit_object_removed(bus_, DevicePath(it->first).c_str()), "InterfacesRemoved");
-      device_changed_.erase(it->first);
-      it = devices_.erase(it);
-    } else {
-      ++it;
-    }
-  }
-  for (auto& [ifindex, device] : next) {
-    auto it = devices_.find(ifindex);
-    if (it == devices_.end()) {
-      devices_.emplace(ifindex, std::move(device));
-      Check(sd_bus_emit_object_added(bus_, DevicePath(ifindex).c_str()), "InterfacesAdded");
-      continue;
-    }
-    core::DeviceInfo& old = it->second;
-    std::set<std::string>& changed = device_changed_[ifindex];
+  auto diff = [](const core::DeviceInfo& old, const core::DeviceInfo& device,
+                 std::set<std::string>& changed) {
     AddIfChanged(changed, "Name", old.name, device.name);
     AddIfChanged(changed, "Address", old.address, device.address);
     AddIfChanged(changed, "Wiphy", old.wiphy, device.wiphy);
@@ -643,13 +640,8 @@ void LocatorService::SetDevices(std::vector<core::DeviceInfo> devices) {
     AddIfChanged(changed, "Bandwidths", old.bandwidths, device.bandwidths);
     AddIfChanged(changed, "RangingModes", old.ranging_modes, device.ranging_modes);
     AddIfChanged(changed, "State", old.state, device.state);
-    old = std::move(device);
-    if (changed.empty()) {
-      device_changed_.erase(ifindex);
-    } else {
-      MarkDirty();
-    }
-  }
+  };
+  if (Reconcile(bus_, devices_, std::move(next), device_changed_, DevicePath, diff)) MarkDirty();
 }
 
 void LocatorService::Flush() {
