@@ -257,6 +257,10 @@ Result<void> Daemon::SetUpBus() {
     if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
     return MakeOffsets(engine_->pipeline->Offsets());
   };
+  handlers.get_rssi_levels = [this]() -> Result<std::vector<sd::RssiLevelInfo>> {
+    if (!engine_) return MakeError(ErrorCode::kUnsupported, unavailable_);
+    return MakeRssiLevels(*engine_->pipeline);
+  };
   handlers.reload = [this]() { return Reload(); };
   handlers.forget_offsets = [this]() { return ForgetOffsets(); };
   RTTLOC_ASSIGN_OR_RETURN(service_, sd::LocatorService::Create(bus_.get(), *loop_, RTTLOC_VERSION,

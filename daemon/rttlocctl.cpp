@@ -1,6 +1,6 @@
 // rttlocctl: a client of rttlocd that uses only its public D-Bus API (docs/dbus-api.md):
-// status, position, watch, aps, offsets (and offsets --forget), map. Errors are one line: the
-// daemon is absent, access is denied by the bus policy, there is no fix yet.
+// status, position, watch, aps, offsets (and offsets --forget, --rssi), map. Errors are one line:
+// the daemon is absent, access is denied by the bus policy, there is no fix yet.
 #include <systemd/sd-bus.h>
 
 #include <CLI/CLI.hpp>
@@ -433,6 +433,49 @@ int Offsets(bool json) {
   return 0;
 }
 
+// offsets --rssi: GetRssiLevels as a table, or as a JSON array with the state file's keys.
+int RssiLevels(bool json) {
+  SdBusPtr bus = Connect();
+  SdBusMessagePtr reply = Call(bus.get(), sd::kRootPath, sd::kManagerInterface, "GetRssiLevels");
+  sd_bus_message* m = reply.get();
+  struct Row {
+    std::string ap, band;
+    double p0_dbm, sd_db;
+    uint64_t n;
+  };
+  std::vector<Row> rows;
+  if (sd_bus_message_enter_container(m, 'a', "(ssddt)") < 0) throw Failure("malformed reply");
+  for (;;) {
+    const char *ap = nullptr, *band = nullptr;
+    double p0_dbm = 0, sd_db = 0;
+    uint64_t n = 0;
+    const int r = sd_bus_message_read(m, "(ssddt)", &ap, &band, &p0_dbm, &sd_db, &n);
+    if (r < 0) throw Failure("malformed GetRssiLevels reply");
+    if (r == 0) break;
+    rows.push_back({ap, band, p0_dbm, sd_db, n});
+  }
+  sd_bus_message_exit_container(m);
+  if (json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const Row& row : rows) {
+      out.push_back({{"ap", row.ap},
+                     {"band", row.band},
+                     {"p0_dbm", row.p0_dbm},
+                     {"sd_db", row.sd_db},
+                     {"n", row.n}});
+    }
+    std::printf("%s\n", out.dump().c_str());
+    return 0;
+  }
+  std::printf("%-16s %-7s %8s %6s %7s\n", "AP", "BAND", "P0_DBM", "SD_DB", "N");
+  for (const Row& row : rows) {
+    std::printf("%-16s %-7s %8.2f %6.2f %7llu\n", row.ap.c_str(), row.band.c_str(), row.p0_dbm,
+                row.sd_db, static_cast<unsigned long long>(row.n));
+  }
+  if (rows.empty()) std::printf("(no level learned yet: the RSSI model's priors are in use)\n");
+  return 0;
+}
+
 int Map(const std::string& svg_path, uint32_t max_cells) {
   SdBusPtr bus = Connect();
   SdBusMessagePtr site_reply = Call(bus.get(), sd::kRootPath, sd::kManagerInterface, "GetSite");
@@ -616,6 +659,12 @@ int main(int argc, char** argv) {
                  "forget every learned offset, in rttlocd and its state file (root or rttlocd's "
                  "user)")
       ->excludes(offsets->get_option("--json"));
+  bool offsets_rssi = false;
+  offsets
+      ->add_flag("--rssi", offsets_rssi,
+                 "the RSSI model's learned levels at 1 m (P0) per AP and band instead; \"*\" is "
+                 "a band's common one")
+      ->excludes(offsets->get_option("--forget"));
   CLI::App* map = app.add_subcommand("map", "draw the posterior as an SVG heat map");
   std::string svg;
   uint32_t max_cells = 40'000;
@@ -637,7 +686,10 @@ int main(int argc, char** argv) {
     if (*position) return Position(json);
     if (*watch) return Watch(watch_json);
     if (*aps) return Aps();
-    if (*offsets) return offsets_forget ? ForgetOffsets() : Offsets(offsets_json);
+    if (*offsets) {
+      if (offsets_forget) return ForgetOffsets();
+      return offsets_rssi ? RssiLevels(offsets_json) : Offsets(offsets_json);
+    }
     if (*map) return Map(svg, max_cells);
     if (*range)
       return rttloc::nl80211::RangeCommand(range_interface, range_bssids, range_burst, stdout,

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "core/evaluation.h"
+#include "core/offset_state.h"
 #include "daemon/georef.h"
 
 namespace rttloc::daemon {
@@ -77,6 +78,14 @@ std::vector<sd::AccessPointInfo> MakeAccessPoints(const core::Pipeline& pipeline
     if (record.last_success_s) info.last_range_m = record.last_corrected_m;
     info.state = std::string(core::ApStateName(record.State(now_s, keep_alive_s)));
     out.push_back(std::move(info));
+  }
+  return out;
+}
+
+std::vector<sd::RssiLevelInfo> MakeRssiLevels(const core::Pipeline& pipeline) {
+  std::vector<sd::RssiLevelInfo> out;
+  for (const core::StoredP0& p0 : core::StoreP0s(pipeline.site(), pipeline.RssiP0s())) {
+    out.push_back({p0.ap, std::string(core::BandFamilyName(p0.family)), p0.p0_dbm, p0.sd_db, p0.n});
   }
   return out;
 }

@@ -31,6 +31,9 @@ std::vector<sd::AccessPointInfo> MakeAccessPoints(const core::Pipeline& pipeline
 // The offsets in use, one per key (the site's and the learned ones), in key order.
 std::vector<sd::OffsetInfo> MakeOffsets(const std::vector<core::LearnedOffset>& offsets);
 
+// The RSSI model's learned levels at 1 m: each band family's common one ("*") and the APs' own.
+std::vector<sd::RssiLevelInfo> MakeRssiLevels(const core::Pipeline& pipeline);
+
 // The posterior of one level, summed over square blocks of cells so that at most `max_cells`
 // remain (blocks at the far edges may be partial); values are probability mass.
 sd::PosteriorGrid DownsamplePosterior(const core::GridMap& map, std::span<const float> values,

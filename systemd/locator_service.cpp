@@ -310,6 +310,29 @@ struct LocatorService::Access {
     });
   }
 
+  static int GetRssiLevels(sd_bus_message* m, void* userdata, sd_bus_error* error) {
+    return Guard(error, [&] {
+      LocatorService& s = Of(userdata);
+      if (!s.handlers_.get_rssi_levels)
+        return sd_bus_error_set(error, kErrorNotSupported, "no RSSI model");
+      Result<std::vector<RssiLevelInfo>> levels = s.handlers_.get_rssi_levels();
+      if (!levels) return SetBusError(error, levels.error());
+      sd_bus_message* reply = nullptr;
+      int r = sd_bus_message_new_method_return(m, &reply);
+      if (r < 0) return r;
+      SdBusMessagePtr owned(reply);
+      if ((r = sd_bus_message_open_container(reply, 'a', "(ssddt)")) < 0) return r;
+      for (const RssiLevelInfo& level : *levels) {
+        if ((r = sd_bus_message_append(reply, "(ssddt)", level.ap.c_str(), level.band.c_str(),
+                                       level.p0_dbm, level.sd_db, level.n)) < 0) {
+          return r;
+        }
+      }
+      if ((r = sd_bus_message_close_container(reply)) < 0) return r;
+      return sd_bus_send(nullptr, reply, nullptr);
+    });
+  }
+
   // Methods that change state are for root and the daemon's own user: 0 if the caller is one,
   // else the error set on `error`.
   static int CheckMayChangeState(sd_bus_message* m, const LocatorService& s, const char* method,
@@ -418,6 +441,8 @@ const sd_bus_vtable kManagerVtable[] = {
                              SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_METHOD_WITH_NAMES("GetOffsets", "", , "a(sssddtsb)", SD_BUS_PARAM(offsets),
                              A::GetOffsets, SD_BUS_VTABLE_UNPRIVILEGED),
+    SD_BUS_METHOD_WITH_NAMES("GetRssiLevels", "", , "a(ssddt)", SD_BUS_PARAM(levels),
+                             A::GetRssiLevels, SD_BUS_VTABLE_UNPRIVILEGED),
     // Unprivileged for sd-bus: the handler checks the caller itself.
     SD_BUS_METHOD("Reload", "", "", A::Reload, SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_METHOD_WITH_NAMES("ForgetOffsets", "", , "u", SD_BUS_PARAM(forgotten), A::ForgetOffsets,

@@ -93,6 +93,15 @@ struct OffsetInfo {
   bool mismatch = false;
 };
 
+// A level at 1 m (P0) the RSSI model learned (core/rssi_calibration.h), as the state file keeps it.
+struct RssiLevelInfo {
+  std::string ap;    // the site AP's id; "*": the band family's common P0
+  std::string band;  // band family: 2.4GHz|5GHz|6GHz
+  double p0_dbm = 0.0;
+  double sd_db = 0.0;
+  uint64_t n = 0;  // levels that informed it
+};
+
 // A posterior for maps: one level, downsampled, row-major from the min corner.
 struct PosteriorGrid {
   int level = 0;
@@ -109,6 +118,7 @@ class LocatorService {
     std::function<core::Result<PosteriorGrid>(uint32_t max_cells)> get_posterior;
     std::function<core::Result<std::string>()> get_site;
     std::function<core::Result<std::vector<OffsetInfo>>()> get_offsets;
+    std::function<core::Result<std::vector<RssiLevelInfo>>()> get_rssi_levels;
     // Called only for callers allowed to change state (root and the daemon's own user).
     std::function<core::Result<void>()> reload;
     // The same; how many learned offsets were forgotten.

@@ -34,6 +34,9 @@
     <method name="GetOffsets">
       <arg name="offsets" type="a(sssddtsb)" direction="out"/>
     </method>
+    <method name="GetRssiLevels">
+      <arg name="levels" type="a(ssddt)" direction="out"/>
+    </method>
     <method name="Reload">
     </method>
     <method name="ForgetOffsets">

@@ -110,6 +110,25 @@ TEST(SnapshotTest, OffsetsAndTheSourceOfAnApsOffset) {
   EXPECT_FALSE(site_offset->mismatch);
 }
 
+TEST(SnapshotTest, RssiLevelsNameTheirApAndBandFamily) {
+  auto pipeline = core::Pipeline::Create(TwoApSite(), core::PipelineOptions{});
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  EXPECT_TRUE(MakeRssiLevels(**pipeline).empty());  // nothing learned yet
+  (*pipeline)->RestoreRssiP0s({{-1, core::BandFamily::k5g, -41.5, 4.0, 900},
+                               {1, core::BandFamily::k2g4, -33.25, 2.5, 120}});
+  const std::vector<sd::RssiLevelInfo> levels = MakeRssiLevels(**pipeline);
+  ASSERT_EQ(levels.size(), 2u);
+  EXPECT_EQ(levels[0].ap, "*");
+  EXPECT_EQ(levels[0].band, "5GHz");
+  EXPECT_DOUBLE_EQ(levels[0].p0_dbm, -41.5);
+  EXPECT_EQ(levels[0].n, 900u);
+  EXPECT_EQ(levels[1].ap, "b");
+  EXPECT_EQ(levels[1].band, "2.4GHz");
+  EXPECT_DOUBLE_EQ(levels[1].p0_dbm, -33.25);
+  EXPECT_DOUBLE_EQ(levels[1].sd_db, 2.5);
+  EXPECT_EQ(levels[1].n, 120u);
+}
+
 TEST(SnapshotTest, AFixCountsApsNotBssidsAndCarriesGeorefAndTruth) {
   core::Site site = TwoApSite();
   site.georef = core::Georef{42.0, -71.0, 10.0, 0.0};

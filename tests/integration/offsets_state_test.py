@@ -285,6 +285,21 @@ class OffsetsStateTest(unittest.TestCase):
         restarted = self.start(1)
         self.assertIn(f"restored 0 learned offsets from {self.state_file} (Wi-Fi device "
                       f"'rttloc sim'), and {len(p0s)} RSSI P0s", restarted.read_log())
+        # rttlocctl offsets --rssi shows them (GetRssiLevels), as the state file names them.
+        result = harness.ctl(self.bus, "offsets", "--rssi", "--json")
+        self.assertEqual(result.returncode, 0, result.stderr)
+        shown = {(r["ap"], r["band"]): r for r in json.loads(result.stdout)}
+        for p in p0s:
+            self.assertIn((p["ap"], p["band"]), shown, result.stdout)
+            self.assertGreaterEqual(shown[(p["ap"], p["band"])]["n"], p["n"], p)
+            self.assertLess(abs(shown[(p["ap"], p["band"])]["p0_dbm"] - p["p0_dbm"]), 3.0, p)
+        table = harness.ctl(self.bus, "offsets", "--rssi")
+        self.assertEqual(table.returncode, 0, table.stderr)
+        lines = table.stdout.splitlines()
+        self.assertRegex(lines[0], r"^AP +BAND +P0_DBM +SD_DB +N$")
+        self.assertEqual(len(lines), 1 + len(shown), table.stdout)
+        for line in lines[1:]:
+            self.assertRegex(line, r"^\S+ +(2\.4|5|6)GHz +-?\d+\.\d\d +\d+\.\d\d +\d+$")
         self.assertEqual(restarted.stop(), 0, restarted.read_log())
 
     def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):

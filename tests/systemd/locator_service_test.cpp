@@ -65,6 +65,11 @@ class LocatorServiceTest : public ::testing::Test {
           {"a0:b1:c2", "5g-low", "one_sided", 2614.875, 0.5, 1260, "learned", false},
           {"d0:e1:f2", "2g4", "one_sided", 452.25, 2.5, 180, "restored", true}};
     };
+    handlers.get_rssi_levels = [this]() -> core::Result<std::vector<RssiLevelInfo>> {
+      if (no_offsets_) return core::MakeError(core::ErrorCode::kUnsupported, "no radio here");
+      return std::vector<RssiLevelInfo>{{"*", "5GHz", -38.25, 4.0, 5210},
+                                        {"ap07", "2.4GHz", -31.5, 2.75, 340}};
+    };
     handlers.reload = [this]() -> core::Result<void> {
       ++reloads_;
       if (fail_reload_) return core::MakeError(core::ErrorCode::kParse, "x.conf:3: bad");
@@ -591,6 +596,30 @@ TEST_F(LocatorServiceTest, GetOffsetsListsEveryKeyOrSaysWhyNot) {
                       "d0:e1:f2 2g4 one_sided 452.250000 2.500000 180 restored yes"}));
   no_offsets_ = true;
   CallResult none = Call(kRootPath, kManagerInterface, "GetOffsets");
+  EXPECT_EQ(none.error_name, kErrorNotSupported);
+  EXPECT_EQ(none.error_message, "no radio here");
+}
+
+TEST_F(LocatorServiceTest, GetRssiLevelsListsTheLearnedLevelsOrSaysWhyNot) {
+  CallResult r = Call(kRootPath, kManagerInterface, "GetRssiLevels");
+  ASSERT_TRUE(r.reply) << r.error_name << ": " << r.error_message;
+  sd_bus_message* m = r.reply.get();
+  ASSERT_GE(sd_bus_message_enter_container(m, 'a', "(ssddt)"), 0);
+  std::vector<std::string> rows;
+  for (;;) {
+    const char *ap, *band;
+    double p0_dbm, sd_db;
+    uint64_t n;
+    const int read = sd_bus_message_read(m, "(ssddt)", &ap, &band, &p0_dbm, &sd_db, &n);
+    ASSERT_GE(read, 0);
+    if (read == 0) break;
+    rows.push_back(std::string(ap) + " " + band + " " + std::to_string(p0_dbm) + " " +
+                   std::to_string(sd_db) + " " + std::to_string(n));
+  }
+  EXPECT_EQ(rows, (std::vector<std::string>{"* 5GHz -38.250000 4.000000 5210",
+                                            "ap07 2.4GHz -31.500000 2.750000 340"}));
+  no_offsets_ = true;
+  CallResult none = Call(kRootPath, kManagerInterface, "GetRssiLevels");
   EXPECT_EQ(none.error_name, kErrorNotSupported);
   EXPECT_EQ(none.error_message, "no radio here");
 }
