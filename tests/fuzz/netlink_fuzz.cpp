@@ -1,6 +1,6 @@
 // Kernel messages: any datagram is decoded into frames or refused, and every nl80211 parser runs on
 // every data frame of it; the whole input also goes to the parsers that take a bare attribute nest.
-// An SSID that parses is text that JSON (recordings) and D-Bus take.
+// An SSID, interface or wiphy name that parses is text that JSON (recordings) and D-Bus take.
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -14,7 +14,7 @@ void ExpectUtf8(const std::string& text) {
   try {
     (void)nlohmann::json(text).dump();
   } catch (const nlohmann::json::exception& e) {
-    rttloc::fuzz::Fail("an SSID is UTF-8", e.what());
+    rttloc::fuzz::Fail("kernel text (an SSID, interface or wiphy name) is UTF-8", e.what());
   }
 }
 
@@ -28,8 +28,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (frame.kind != NetlinkFrame::Kind::kData) continue;
       const GenlMessage& message = frame.message;
       std::map<uint32_t, WiphyInfo> wiphys;
-      (void)MergeWiphyMessage(message, wiphys);
-      (void)ParseInterface(message);
+      if (MergeWiphyMessage(message, wiphys)) {
+        for (const auto& [index, wiphy] : wiphys) ExpectUtf8(wiphy.name);
+      }
+      if (auto iface = ParseInterface(message)) ExpectUtf8(iface->name);
       if (auto bss = ParseScanResult(message)) ExpectUtf8(bss->bss.ssid);
       (void)ParseScanNotice(message);
       (void)ParsePmsrResult(message);
