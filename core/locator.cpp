@@ -27,7 +27,7 @@ std::optional<double> Locator::NextWakeup() const {
     if (t) next = next ? std::min(*next, *t) : *t;
   };
   if (!exhausted_) {
-    if (!radio_.RangingInFlight() && pipeline_.options().ftm_enabled) consider(next_range_s_);
+    if (!radio_.RangingInFlight() && pipeline_.ftm_active()) consider(next_range_s_);
     consider(next_scan_s_);
   }
   if (!next_range_s_ && !exhausted_) return next.value_or(0.0);  // never advanced: start now
@@ -55,13 +55,18 @@ LocatorStep Locator::Advance(double now_s) {
     if (clock_ms_ && fix) step.update_ms.push_back(clock_ms_() - start_ms);
     if (fix) step.fixes.push_back(std::move(*fix));
   }
+  if (pipeline_.options().ftm == FtmUse::kAuto) {
+    // After the poll: it may have found the device, or lost it.
+    const RadioCapabilities capabilities = radio_.Capabilities();
+    pipeline_.SetRadioCanRange(capabilities.one_sided || capabilities.two_sided);
+  }
   if (exhausted_) return step;
 
   if (now_s >= *next_scan_s_) {
     if (auto started = radio_.StartScan(now_s); !started) step.errors.push_back(started.error());
     next_scan_s_ = now_s + options_.scan_interval_s;
   }
-  if (!pipeline_.options().ftm_enabled) {
+  if (!pipeline_.ftm_active()) {
     // Scans only: a recording is done when it has no scan left to give.
     if (radio_.Finished() || (!radio_.NextEventTime() && radio_.ScansExhausted())) {
       exhausted_ = true;

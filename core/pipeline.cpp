@@ -49,6 +49,26 @@ Result<RssiUse> ParseRssiUse(std::string_view name) {
                    "unknown RSSI use '" + std::string(name) + "' (want off, unanswered or all)");
 }
 
+std::string_view FtmUseName(FtmUse use) {
+  switch (use) {
+    case FtmUse::kYes:
+      return "yes";
+    case FtmUse::kNo:
+      return "no";
+    case FtmUse::kAuto:
+      return "auto";
+  }
+  return "?";
+}
+
+Result<FtmUse> ParseFtmUse(std::string_view name) {
+  for (FtmUse use : {FtmUse::kYes, FtmUse::kNo, FtmUse::kAuto}) {
+    if (FtmUseName(use) == name) return use;
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "'" + std::string(name) + "' is not yes, no or auto");
+}
+
 Result<void> RssiOptions::Validate() const {
   RTTLOC_RETURN_IF_ERROR(model.Validate());
   RTTLOC_RETURN_IF_ERROR(calibration.Validate());
@@ -67,11 +87,11 @@ Result<void> PipelineOptions::Validate() const {
   RTTLOC_RETURN_IF_ERROR(two_sided.Validate());
   RTTLOC_RETURN_IF_ERROR(self_calibration.Validate());
   RTTLOC_RETURN_IF_ERROR(rssi.Validate());
-  if (!ftm_enabled && method != PositionMethod::kGrid && method != PositionMethod::kNearest) {
+  if (ftm == FtmUse::kNo && method != PositionMethod::kGrid && method != PositionMethod::kNearest) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "without FTM only the grid and nearest methods can position");
   }
-  if (!ftm_enabled && method == PositionMethod::kGrid && rssi.use == RssiUse::kOff) {
+  if (ftm == FtmUse::kNo && method == PositionMethod::kGrid && rssi.use == RssiUse::kOff) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "without FTM the grid needs RSSI (RSSI use must not be off)");
   }
@@ -98,6 +118,7 @@ Result<std::unique_ptr<Pipeline>> Pipeline::Create(const Site& site,
 Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map)
     : site_(site),
       options_(options),
+      ftm_active_(options.ftm != FtmUse::kNo),
       map_(std::move(map)),
       posterior_(map_),
       transition_(map_, options.motion),
@@ -110,6 +131,15 @@ Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map
   multilateration_ = OptionsForSite(
       site_, site_.floors.front().level, options.grid.device_height_m,
       options.method == PositionMethod::kLs ? RobustLoss::kNone : RobustLoss::kHuber);
+}
+
+void Pipeline::SetRadioCanRange(bool can_range) {
+  if (options_.ftm != FtmUse::kAuto) return;
+  // Only the grid with RSSI, and the nearest-AP baseline, position from scan levels.
+  const bool levels_can_position =
+      options_.method == PositionMethod::kNearest ||
+      (options_.method == PositionMethod::kGrid && options_.rssi.use != RssiUse::kOff);
+  ftm_active_ = can_range || !levels_can_position;
 }
 
 void Pipeline::ForgetLearned() {
@@ -164,7 +194,7 @@ std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
     });
     pending_levels_.push_back({level, sum.seen_s, sum.bssid});
   }
-  if (options_.ftm_enabled) return std::nullopt;
+  if (ftm_active_) return std::nullopt;
   // Without FTM the scan is the epoch.
   const double dt_s = last_time_s_ ? std::max(0.0, event.t_s - *last_time_s_) : 0.0;
   last_time_s_ = std::max(event.t_s, last_time_s_.value_or(event.t_s));
@@ -176,7 +206,7 @@ std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
 }
 
 RangeRequest Pipeline::NextRequest(double now_s, const RadioCapabilities& capabilities) {
-  if (!options_.ftm_enabled) return {};
+  if (!ftm_active_) return {};
   SelectionContext context;
   context.now_s = now_s;
   context.capabilities = capabilities;
@@ -293,13 +323,13 @@ std::optional<PriorFix> Pipeline::LastPriorFix() const {
 std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used) {
   std::vector<RssiLevel> levels;
   const RssiOptions& rssi = options_.rssi;
-  const bool rssi_in_grid = options_.method == PositionMethod::kGrid &&
-                            (rssi.use != RssiUse::kOff || !options_.ftm_enabled);
+  const bool rssi_in_grid =
+      options_.method == PositionMethod::kGrid && (rssi.use != RssiUse::kOff || !ftm_active_);
   for (const PendingLevel& pending : pending_levels_) {
     if (t_s - pending.seen_s > rssi.max_age_s) continue;
     levels.push_back(pending.level);
     if (!rssi_in_grid) continue;
-    if (options_.ftm_enabled && rssi.use == RssiUse::kUnanswered) {
+    if (ftm_active_ && rssi.use == RssiUse::kUnanswered) {
       // An AP that answers FTM gives far better evidence; its level would mostly repeat it. An
       // answer whose offset is not known yet (a one-sided key still initialising) gives none.
       bool answered = false;
@@ -324,7 +354,7 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     ++counters_.rssi_used;
   }
   pending_levels_.clear();
-  if (rssi.use != RssiUse::kOff || !options_.ftm_enabled) {
+  if (rssi.use != RssiUse::kOff || !ftm_active_) {
     rssi_calibrator_.Observe(t_s, levels, LastPriorFix());
   }
   std::optional<Fix> fix;

@@ -47,6 +47,13 @@ enum class RssiUse { kOff, kUnanswered, kAll };
 std::string_view RssiUseName(RssiUse use);  // "off", "unanswered", "all"
 Result<RssiUse> ParseRssiUse(std::string_view name);
 
+// Whether to range: always, never (each scan is an epoch and positions come from RSSI alone), or
+// when the radio can (RadioCapabilities: a NIC without an FTM initiator, or a recording without
+// ranges, positions from RSSI alone) and the method can position from scan levels.
+enum class FtmUse { kYes, kNo, kAuto };
+std::string_view FtmUseName(FtmUse use);  // "yes", "no", "auto"
+Result<FtmUse> ParseFtmUse(std::string_view name);
+
 struct RssiOptions {
   RssiUse use = RssiUse::kUnanswered;
   double max_age_s = 5.0;           // a scan level heard longer ago than this is stale
@@ -72,9 +79,7 @@ struct PipelineOptions {
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;
   SelfCalibrationOptions self_calibration;
-  // false: no ranging at all; each scan is an epoch and positions come from RSSI alone (NICs
-  // without an FTM initiator).
-  bool ftm_enabled = true;
+  FtmUse ftm = FtmUse::kAuto;
   RssiOptions rssi;
 
   Result<void> Validate() const;
@@ -136,6 +141,10 @@ class Pipeline {
   // What it has learned, as the state file keeps it for `device`.
   DeviceOffsets Learned(const std::string& device, uint64_t written_usec) const;
   const PipelineOptions& options() const { return options_; }
+  // Whether it ranges (FtmUse): if not, each scan is an epoch, positioned from its levels.
+  bool ftm_active() const { return ftm_active_; }
+  // Whether the radio can range now (a mode in its RadioCapabilities); FtmUse::kAuto follows it.
+  void SetRadioCanRange(bool can_range);
   const std::optional<Fix>& last_fix() const { return last_fix_; }
   const PipelineCounters& counters() const { return counters_; }
   // Offset to subtract from a result now, if one is known (the site's, or a learned one; two-sided
@@ -163,6 +172,7 @@ class Pipeline {
 
   Site site_;
   PipelineOptions options_;
+  bool ftm_active_;
   GridMap map_;
   GridPosterior posterior_;
   Transition transition_;

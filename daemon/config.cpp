@@ -283,8 +283,12 @@ const std::vector<Key>& Keys() {
     }));
     k.push_back(IntegerKey<int>("Ranging", "BurstSize", 1, 31,
                                 [](Config& c) -> int& { return c.pipeline.burst_size; }));
-    k.push_back(
-        YesNoKey("Ranging", "Ftm", [](Config& c) -> bool& { return c.pipeline.ftm_enabled; }));
+    k.push_back(Key{"Ranging", "Ftm",
+                    [](Config& c, std::string_view text) -> Result<void> {
+                      RTTLOC_ASSIGN_OR_RETURN(c.pipeline.ftm, core::ParseFtmUse(text));
+                      return core::Ok();
+                    },
+                    [](const Config& c) { return std::string(core::FtmUseName(c.pipeline.ftm)); }});
     k.push_back(DoubleKey("Scan", "IntervalSec", 0.5, 3600.0,
                           [](Config& c) -> double& { return c.locator.scan_interval_s; }));
     k.push_back(Key{"Selection", "Strategy",

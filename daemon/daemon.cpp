@@ -293,6 +293,7 @@ void Daemon::Step() {
     Engine& e = *engine_;
     const double now_s = e.backend->ToBackend(host_now);
     core::LocatorStep step = e.locator->Advance(now_s);
+    NoteRanging();
     if (step.requests > 0) e.last_request_s = now_s;
     for (const core::Error& error : step.errors) {
       ++e.radio_errors;
@@ -395,9 +396,10 @@ sd::ManagerInfo Daemon::ManagerState(double host_now_s) const {
   if (auto identity = e.backend->DeviceIdentity()) info.device_identity = identity->name;
   if (const core::DeviceRadio* device = e.backend->device()) {
     const core::RadioHealth health = device->Health();
-    // Without FTM ([Ranging] Ftm=no) a NIC that cannot range still positions from its scans.
-    const bool scans_suffice = !e.pipeline->options().ftm_enabled &&
-                               health.availability == core::RadioAvailability::kUnsupported;
+    // Without FTM ([Ranging] Ftm=no, or auto on a NIC that cannot range) it positions from its
+    // scans.
+    const bool scans_suffice =
+        !e.pipeline->ftm_active() && health.availability == core::RadioAvailability::kUnsupported;
     if (health.availability != core::RadioAvailability::kAvailable && !scans_suffice) {
       info.state =
           health.availability == core::RadioAvailability::kNoDevice ? "no-device" : "unsupported";
@@ -517,6 +519,30 @@ void Daemon::RestoreOffsets(const core::OffsetState* carried) {
   }
   saved_offsets_ = OffsetsFingerprint();
   SyncOffsets();
+}
+
+void Daemon::NoteRanging() {
+  if (!engine_ || engine_->pipeline->options().ftm != core::FtmUse::kAuto) return;
+  const core::DeviceRadio* device = engine_->backend->device();
+  const std::optional<core::RadioHealth> health =
+      device ? std::optional(device->Health()) : std::nullopt;
+  // Before an interface is found nothing can range, and nothing is scanned either.
+  if (health && health->availability == core::RadioAvailability::kNoDevice) return;
+  const bool ranging = engine_->pipeline->ftm_active();
+  if (logged_ranging_ == ranging) return;
+  const bool first = !logged_ranging_;
+  logged_ranging_ = ranging;
+  if (!ranging) {
+    const std::string why = health && !health->reason.empty() ? health->reason
+                            : engine_->backend->is_replay()   ? "the recording holds no ranges"
+                                                              : "the radio cannot range";
+    Log(LogLevel::kInfo,
+        "%s: positioning from scan levels alone, coarsely ([Ranging] Ftm=auto; Ftm=yes waits "
+        "for ranging instead)",
+        why.c_str());
+  } else if (!first) {
+    Log(LogLevel::kInfo, "the Wi-Fi device can range now: positioning from FTM ranges");
+  }
 }
 
 void Daemon::NoteDevice() {

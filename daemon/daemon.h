@@ -65,6 +65,8 @@ class Daemon {
   void SyncOffsets();
   // Logs the hardware backend's Wi-Fi device when it becomes known or changes.
   void NoteDevice();
+  // Logs when [Ranging] Ftm=auto turns to positioning from scan levels alone, and back.
+  void NoteRanging();
   // Manager.ForgetOffsets: every device's learned offsets, in the pipeline and on disk; how many.
   core::Result<uint32_t> ForgetOffsets();
   // Writes the learned offsets to the state file if they changed since it was read or written, or
@@ -111,6 +113,7 @@ class Daemon {
   std::string saved_offsets_;         // OffsetsFingerprint() when last read or written
   OffsetBook offsets_;  // every device's learned offsets; which one the pipeline holds
   std::optional<core::DeviceIdentity> logged_device_;
+  std::optional<bool> logged_ranging_;
   double next_save_s_ = 0.0;   // host clock
   bool save_failing_ = false;  // one warning per run of failures
   double last_error_log_s_ = -1e9;

@@ -80,7 +80,7 @@ int Run(const EvaluateArgs& args) {
     return 1;
   }
   config.pipeline.method = *method;
-  if (args.no_ftm) config.pipeline.ftm_enabled = false;
+  if (args.no_ftm) config.pipeline.ftm = core::FtmUse::kNo;
   if (!args.rssi.empty()) config.pipeline.rssi.use = *core::ParseRssiUse(args.rssi);
   if (auto valid = config.pipeline.Validate(); !valid) {
     std::fprintf(stderr, "rttloc evaluate: %s\n", valid.error().message.c_str());
@@ -204,6 +204,7 @@ int Run(const EvaluateArgs& args) {
     scored_fixes += replay_scored;
     within_accuracy += replay_within;
     item["within_accuracy"] = fraction(replay_within, replay_scored);
+    item["ranged"] = (*session)->pipeline().ftm_active();  // at the end ([Ranging] Ftm=auto)
     offsets = nlohmann::json::array();
     last_offsets = (*session)->pipeline().Offsets();
     to_save = book.ToSave((*session)->pipeline(), now_usec);
@@ -263,7 +264,7 @@ int Run(const EvaluateArgs& args) {
     nlohmann::json out = core::EvaluationJson(total, total_updates);
     out["method"] = args.method;
     out["within_accuracy"] = fraction(within_accuracy, scored_fixes);
-    out["ftm"] = config.pipeline.ftm_enabled;
+    out["ftm"] = std::string(core::FtmUseName(config.pipeline.ftm));
     out["rssi"] = std::string(core::RssiUseName(config.pipeline.rssi.use));
     out["replays"] = per_replay;
     out["offsets"] = offsets;

@@ -29,7 +29,7 @@ Site NineAps() {
 // RSSI only, the prior P0 (5 GHz) used as it is and taken as exact.
 PipelineOptions RssiOnly() {
   PipelineOptions options;
-  options.ftm_enabled = false;
+  options.ftm = FtmUse::kNo;
   options.rssi.calibration.enabled = false;
   options.rssi.calibration.prior_sd_db = 0.0;
   return options;
@@ -87,10 +87,73 @@ TEST(RssiPipelineTest, ScansAloneGiveFixesNearTheDevice) {
   EXPECT_TRUE((*pipeline)->NextRequest(30.0, RadioCapabilities{}).targets.empty());
 }
 
+// [Ranging] Ftm=auto follows the radio: ranged when it can range, positioned from its scans when
+// it cannot (a NIC without an FTM initiator), if the method can position from levels.
+TEST(RssiPipelineTest, AutoRangesWhenTheRadioCanAndPositionsFromScansWhenItCannot) {
+  const Site site = NineAps();
+  PipelineOptions options = RssiOnly();
+  options.ftm = FtmUse::kAuto;
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  EXPECT_TRUE((*pipeline)->ftm_active());  // until told otherwise
+  (*pipeline)->SetRadioCanRange(false);
+  EXPECT_FALSE((*pipeline)->ftm_active());
+  EXPECT_TRUE((*pipeline)->OnScan(ScanFrom(site, {8, 20, 1.2}, 0.0, options.rssi.model)));
+  (*pipeline)->SetRadioCanRange(true);
+  EXPECT_TRUE((*pipeline)->ftm_active());
+  EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, {8, 20, 1.2}, 3.0, options.rssi.model)));
+
+  options.method = PositionMethod::kWls;  // cannot position from levels: it keeps waiting
+  auto wls = Pipeline::Create(site, options);
+  ASSERT_TRUE(wls.has_value()) << wls.error().ToString();
+  (*wls)->SetRadioCanRange(false);
+  EXPECT_TRUE((*wls)->ftm_active());
+  for (const FtmUse fixed : {FtmUse::kYes, FtmUse::kNo}) {
+    options = RssiOnly();
+    options.ftm = fixed;
+    auto other = Pipeline::Create(site, options);
+    ASSERT_TRUE(other.has_value());
+    (*other)->SetRadioCanRange(fixed == FtmUse::kNo);
+    EXPECT_EQ((*other)->ftm_active(), fixed == FtmUse::kYes);
+  }
+}
+
+// Through the Locator, which tells the pipeline what the radio can: a recording of scans alone
+// gives fixes under auto, and none under yes.
+TEST(RssiPipelineTest, AutoGivesARadioWithoutRangesFixesFromItsScans) {
+  const Site site = NineAps();
+  const Eigen::Vector3d device(8.0, 20.0, 1.2);
+  Replay replay;
+  for (int k = 0; k < 10; ++k) {
+    replay.scans.push_back(ScanFrom(site, device, 3.0 * k, RssiModelParams{}));
+  }
+  for (const FtmUse use : {FtmUse::kAuto, FtmUse::kYes}) {
+    PipelineOptions options = RssiOnly();
+    options.ftm = use;
+    auto pipeline = Pipeline::Create(site, options);
+    ASSERT_TRUE(pipeline.has_value());
+    ReplayRadio radio(replay);
+    Locator locator(**pipeline, radio, LocatorOptions{});
+    std::vector<Fix> fixes;
+    for (int i = 0; i < 500; ++i) {
+      const std::optional<double> wakeup = locator.NextWakeup();
+      if (!wakeup) break;
+      for (Fix& fix : locator.Advance(*wakeup).fixes) fixes.push_back(std::move(fix));
+    }
+    EXPECT_EQ((*pipeline)->ftm_active(), use == FtmUse::kYes);
+    if (use == FtmUse::kYes) {
+      EXPECT_TRUE(fixes.empty());
+      continue;
+    }
+    ASSERT_GE(fixes.size(), 9u);
+    EXPECT_LT((fixes.back().position_m - device.head<2>()).norm(), 2.0);
+  }
+}
+
 TEST(RssiPipelineTest, WithFtmScansWaitForTheNextEpoch) {
   const Site site = NineAps();
   PipelineOptions options = RssiOnly();
-  options.ftm_enabled = true;
+  options.ftm = FtmUse::kYes;
   options.rssi.use = RssiUse::kAll;
   auto pipeline = Pipeline::Create(site, options);
   ASSERT_TRUE(pipeline.has_value());
@@ -115,7 +178,7 @@ TEST(RssiPipelineTest, AnAnswerWithoutAnOffsetDoesNotKeepTheLevelOut) {
           {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
     }
     PipelineOptions options = RssiOnly();
-    options.ftm_enabled = true;
+    options.ftm = FtmUse::kYes;
     options.rssi.use = RssiUse::kUnanswered;
     options.self_calibration.enabled = false;  // the unknown offsets stay unknown
     auto pipeline = Pipeline::Create(site, options);
@@ -136,7 +199,7 @@ TEST(RssiPipelineTest, UnderAllAnApWithARangeAndALevelIsUsedOnce) {
   site.offsets.push_back(
       {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
   PipelineOptions options = RssiOnly();
-  options.ftm_enabled = true;
+  options.ftm = FtmUse::kYes;
   options.rssi.use = RssiUse::kAll;
   auto pipeline = Pipeline::Create(site, options);
   ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();

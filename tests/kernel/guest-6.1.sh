@@ -1,8 +1,8 @@
 #!/bin/sh
 # Checks on bookworm's 6.1, whose mac80211_hwsim has no peer measurement: the scan path and its IEs,
-# the split wiphy dump, the documented `unsupported` state, the kernel's -EOPNOTSUPP, and an
-# interface name that is not UTF-8.
-echo "CHECKS 5"
+# the split wiphy dump, the documented `unsupported` state (Ftm=yes), positions from scan levels
+# alone (Ftm=auto, the default), the kernel's -EOPNOTSUPP, and an interface name that is not UTF-8.
+echo "CHECKS 6"
 . /etc/guest-lib.sh
 
 insmod /lib/modules/mac80211_hwsim.ko radios=2
@@ -19,8 +19,8 @@ check "6.1 capabilities read from the split wiphy dump (no FTM initiator)" /tmp/
 
 rttloc-kprobe --iface wlan1 locate /etc/site.json 4 >/tmp/locate.txt 2>&1
 # The pipeline, told by Capabilities() that no mode can be ranged, asks for nothing; the radio
-# reports the state with its reason and keeps scanning (RSSI stays available). Through rttlocd:
-# Manager.State and the Device object, read with busctl.
+# reports the state with its reason and keeps scanning (RSSI stays available). Through rttlocd with
+# [Ranging] Ftm=yes: Manager.State and the Device object, read with busctl.
 name="6.1 ranging reports the documented unsupported state"
 ok=1
 if grep -q '^health unsupported: wlan1 (phy1): the driver offers no FTM initiator (no peer-measurement' /tmp/locate.txt &&
@@ -28,8 +28,9 @@ if grep -q '^health unsupported: wlan1 (phy1): the driver offers no FTM initiato
    ! grep -q '^fix ' /tmp/locate.txt; then :; else
   ok=0; sed 's/^/INFO   /' /tmp/locate.txt | head -40
 fi
+printf '[Ranging]\nFtm=yes\n' >/tmp/ftm-yes.conf
 if have_daemon; then
-  if start_daemon; then
+  if start_daemon --config /tmp/ftm-yes.conf; then
     sleep 4
     dev=/org/rttloc/Locator1/Device/$(cat /sys/class/net/wlan1/ifindex)
     state=$(prop /org/rttloc/Locator1 Manager State)
@@ -50,6 +51,37 @@ rttloc-kprobe --iface wlan1 raw 02:00:00:00:00:00 2412 20 >/tmp/raw.txt 2>&1
 check "6.1 PEER_MEASUREMENT_START is refused with EOPNOTSUPP" /tmp/raw.txt \
   'reason: PEER_MEASUREMENT_START: Operation not supported \(-95\)'
 
+# [Ranging] Ftm=auto (the default): a NIC without an FTM initiator positions from scan levels
+# alone, so every machine gets a coarse position. One AP here: a fix, not an accurate one. The
+# band's level at 1 m is learned from 5 levels (InitLevels) instead of 100, to be quick.
+name="6.1 with Ftm=auto a NIC without an FTM initiator positions from scan levels"
+ok=1
+if have_daemon; then
+  printf '[Rssi]\nInitLevels=5\n[Scan]\nIntervalSec=1\n' >/tmp/auto.conf
+  if start_daemon --config /tmp/auto.conf; then
+    n=0
+    until prop /org/rttloc/Locator1 Manager State | grep -q '"ranging"'; do
+      n=$((n + 1)); [ "$n" -gt 150 ] && break; sleep 0.2
+    done
+    state=$(prop /org/rttloc/Locator1 Manager State)
+    busctl --address="$bus" call org.rttloc.Locator1 /org/rttloc/Locator1 \
+      org.rttloc.Locator1.Manager GetPosition >/tmp/rssi-position.txt 2>&1
+    echo "INFO busctl: Manager.State $state; GetPosition $(cat /tmp/rssi-position.txt)"
+    [ "$state" = 's "ranging"' ] || ok=0
+    grep -q '"UsedAps" u 1' /tmp/rssi-position.txt || ok=0
+    grep -q 'the driver offers no FTM initiator .*: positioning from scan levels alone' \
+      /tmp/rttlocd.log || { ok=0; echo "INFO no log line of positioning from scan levels"; }
+    stop_daemon
+  else
+    ok=0
+  fi
+  name="$name (rttlocd over D-Bus: State ranging, GetPosition)"
+else
+  echo "INFO rttlocd was not built"
+  ok=0
+fi
+if [ "$ok" -eq 1 ]; then pass "$name"; else fail "$name" "see above"; sed 's/^/INFO   rttlocd: /' /tmp/rttlocd.log 2>/dev/null | tail -15; fi
+
 # Linux names may hold any byte but '/', ':' and white space; D-Bus refuses broken UTF-8. The name
 # is shown escaped (the probe's device line, the Device object and Manager.StateReason) and still
 # works as the bytes it is (--iface, the ethtool ioctl).
@@ -61,7 +93,7 @@ ok=1
 rttloc-kprobe --iface "$odd" device >/tmp/odd.txt 2>&1
 grep -qE '^device wl\\xe9n1 ifindex [0-9]+ ' /tmp/odd.txt || { ok=0; sed 's/^/INFO   /' /tmp/odd.txt; }
 if have_daemon; then
-  if start_daemon; then
+  if start_daemon --config /tmp/ftm-yes.conf; then  # its StateReason names the interface
     sleep 2
     dname=$(prop "/org/rttloc/Locator1/Device/$(cat "/sys/class/net/$odd/ifindex")" Device Name)
     reason=$(prop /org/rttloc/Locator1 Manager StateReason)

@@ -62,6 +62,7 @@ int Locate(nl80211::Nl80211Radio& radio, const std::string& site_path, double se
     return 1;
   }
   core::PipelineOptions options;
+  options.ftm = core::FtmUse::kYes;  // the kernel's ranging path, not positions from scan levels
   auto pipeline = core::Pipeline::Create(*site, options);
   if (!pipeline) {
     std::printf("error %s\n", pipeline.error().ToString().c_str());

@@ -49,6 +49,21 @@ with tempfile.TemporaryDirectory() as work:
     wls = json.loads(run("evaluate", "--site", site, "--replay", replay, "--json",
                          "--method", "wls").stdout)
     check(wls["fixes"] > 0 and wls["method"] == "wls", "evaluate --method wls runs")
+    # [Ranging] Ftm=auto (the default) positions a recording without ranges (a NIC without an FTM
+    # initiator) from its scan levels; Ftm=yes waits for ranges that never come.
+    scans_only = os.path.join(work, "scans-only.replay.jsonl")
+    with open(scans_only, "w") as f:
+        f.writelines(line for line in open(replay) if '"type":"range"' not in line)
+    auto = json.loads(run("evaluate", "--site", site, "--replay", scans_only, "--json").stdout)
+    ftm_yes = os.path.join(work, "ftm-yes.conf")
+    open(ftm_yes, "w").write("[Ranging]\nFtm=yes\n")
+    waits = json.loads(run("evaluate", "--site", site, "--replay", scans_only, "--json",
+                           "--config", ftm_yes).stdout)
+    check(auto["ftm"] == "auto" and auto["fixes"] > 0 and not auto["replays"][0]["ranged"] and
+          auto["replays"][0]["rssi_used"] > 0 and report["replays"][0]["ranged"] and
+          waits["ftm"] == "yes" and waits["fixes"] == 0,
+          f"Ftm=auto positions a recording without ranges from its scans ({auto['fixes']} fixes, "
+          f"median {auto['error_m']['median']}), Ftm=yes does not ({waits['fixes']})")
     table = run("evaluate", "--site", site, "--replay", replay, replay).stdout
     check(table.count("boxstore-1.replay.jsonl") == 2 and "all" in table,
           "evaluate prints a table row per replay and a total")
