@@ -394,6 +394,7 @@ sd::ManagerInfo Daemon::ManagerState(double host_now_s) const {
   const Engine& e = *engine_;
   info.georeferenced = e.pipeline->site().georef.has_value();
   if (auto identity = e.backend->DeviceIdentity()) info.device_identity = identity->name;
+  info.scan_levels_only = !e.pipeline->ftm_active();
   if (const core::DeviceRadio* device = e.backend->device()) {
     const core::RadioHealth health = device->Health();
     // Without FTM ([Ranging] Ftm=no, or auto on a NIC that cannot range) it positions from its

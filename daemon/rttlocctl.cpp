@@ -279,6 +279,9 @@ int Status() {
   if (const std::string identity = Text(manager, "DeviceIdentity"); !identity.empty()) {
     std::printf("  Radio:    %s (learned offsets are kept for it)\n", identity.c_str());
   }
+  if (Number(manager, "ScanLevelsOnly", 0)) {
+    std::printf("  Ranging:  none: positions come from scan levels alone, coarsely\n");
+  }
   const auto objects = ManagedObjects(bus.get());
   std::map<std::string, int> states;
   int devices = 0;

@@ -146,6 +146,9 @@ struct LocatorService::Access {
       if (name == "DeviceIdentity") {
         return sd_bus_message_append(reply, "s", s.manager_.device_identity.c_str());
       }
+      if (name == "ScanLevelsOnly") {
+        return sd_bus_message_append(reply, "b", static_cast<int>(s.manager_.scan_levels_only));
+      }
       return sd_bus_error_setf(error, kErrorInvalidArgs, "no property %s", property);
     });
   }
@@ -433,6 +436,7 @@ const sd_bus_vtable kManagerVtable[] = {
     SD_BUS_PROPERTY("SiteName", "s", A::ManagerProperty, 0, kEmits),
     SD_BUS_PROPERTY("Georeferenced", "b", A::ManagerProperty, 0, kEmits),
     SD_BUS_PROPERTY("DeviceIdentity", "s", A::ManagerProperty, 0, kEmits),
+    SD_BUS_PROPERTY("ScanLevelsOnly", "b", A::ManagerProperty, 0, kEmits),
     SD_BUS_METHOD_WITH_NAMES("GetPosition", "", , "a{sv}", SD_BUS_PARAM(fix), A::GetPosition,
                              SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_METHOD_WITH_NAMES("GetPosterior", "u", SD_BUS_PARAM(max_cells), "a{sv}",
@@ -619,6 +623,8 @@ void LocatorService::SetManager(const ManagerInfo& info) {
   AddIfChanged(manager_changed_, "SiteName", manager_.site_name, info.site_name);
   AddIfChanged(manager_changed_, "Georeferenced", manager_.georeferenced, info.georeferenced);
   AddIfChanged(manager_changed_, "DeviceIdentity", manager_.device_identity, info.device_identity);
+  AddIfChanged(manager_changed_, "ScanLevelsOnly", manager_.scan_levels_only,
+               info.scan_levels_only);
   manager_ = info;
   if (!manager_changed_.empty()) MarkDirty();
 }

@@ -36,7 +36,8 @@ struct ManagerInfo {
   std::string backend;
   std::string site_name;
   bool georeferenced = false;
-  std::string device_identity;  // core::DeviceIdentity::name of the device it ranges with
+  std::string device_identity;    // core::DeviceIdentity::name of the device it ranges with
+  bool scan_levels_only = false;  // positions from scan levels alone: no ranging
 
   bool operator==(const ManagerInfo&) const = default;
 };

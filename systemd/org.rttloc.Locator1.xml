@@ -21,6 +21,7 @@
     <property name="SiteName" type="s" access="read"/>
     <property name="Georeferenced" type="b" access="read"/>
     <property name="DeviceIdentity" type="s" access="read"/>
+    <property name="ScanLevelsOnly" type="b" access="read"/>
     <method name="GetPosition">
       <arg name="fix" type="a{sv}" direction="out"/>
     </method>

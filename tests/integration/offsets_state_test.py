@@ -119,6 +119,7 @@ class OffsetsStateTest(unittest.TestCase):
         status = harness.ctl(self.bus, "status")
         self.assertEqual(status.returncode, 0, status.stderr)
         self.assertIn("\n  Radio:    rttloc sim (learned offsets are kept for it)\n", status.stdout)
+        self.assertNotIn("Ranging:", status.stdout)  # the simulator ranges
         rows = self.wait_for_learned_offsets(daemon, timeout=150)
         learned_keys = {key(r) for r in rows if r["source"] in LEARNED}
         self.wait_for_state_file(learned_keys)
@@ -285,6 +286,8 @@ class OffsetsStateTest(unittest.TestCase):
         restarted = self.start(1)
         self.assertIn(f"restored 0 learned offsets from {self.state_file} (Wi-Fi device "
                       f"'rttloc sim'), and {len(p0s)} RSSI P0s", restarted.read_log())
+        status = harness.ctl(self.bus, "status")
+        self.assertIn("Ranging:  none: positions come from scan levels alone", status.stdout)
         # rttlocctl offsets --rssi shows them (GetRssiLevels), as the state file names them.
         result = harness.ctl(self.bus, "offsets", "--rssi", "--json")
         self.assertEqual(result.returncode, 0, result.stderr)

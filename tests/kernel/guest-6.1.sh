@@ -64,10 +64,11 @@ if have_daemon; then
       n=$((n + 1)); [ "$n" -gt 150 ] && break; sleep 0.2
     done
     state=$(prop /org/rttloc/Locator1 Manager State)
+    levels_only=$(prop /org/rttloc/Locator1 Manager ScanLevelsOnly)
     busctl --address="$bus" call org.rttloc.Locator1 /org/rttloc/Locator1 \
       org.rttloc.Locator1.Manager GetPosition >/tmp/rssi-position.txt 2>&1
-    echo "INFO busctl: Manager.State $state; GetPosition $(cat /tmp/rssi-position.txt)"
-    [ "$state" = 's "ranging"' ] || ok=0
+    echo "INFO busctl: Manager.State $state, ScanLevelsOnly $levels_only; GetPosition $(cat /tmp/rssi-position.txt)"
+    [ "$state" = 's "ranging"' ] && [ "$levels_only" = "b true" ] || ok=0
     grep -q '"UsedAps" u 1' /tmp/rssi-position.txt || ok=0
     grep -q 'the driver offers no FTM initiator .*: positioning from scan levels alone' \
       /tmp/rttlocd.log || { ok=0; echo "INFO no log line of positioning from scan levels"; }

@@ -332,6 +332,24 @@ TEST_F(LocatorServiceTest, ManagerPropertiesAndOnlyTheChangedOnesAreSignalled) {
                              " DeviceIdentity");
   EXPECT_EQ(GetString(kRootPath, kManagerInterface, "DeviceIdentity"),
             "iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc");
+
+  auto scan_levels_only = [&] {
+    CallResult r = GetProperty(kRootPath, kManagerInterface, "ScanLevelsOnly");
+    int value = -1;
+    EXPECT_TRUE(r.reply) << r.error_name;
+    if (r.reply) {
+      EXPECT_GE(sd_bus_message_read(r.reply.get(), "v", "b", &value), 0);
+    }
+    return value;
+  };
+  EXPECT_EQ(scan_levels_only(), 0);
+  info.scan_levels_only = true;  // a NIC without an FTM initiator under Ftm=auto
+  service_->SetManager(info);
+  Pump();
+  ASSERT_EQ(signals_.size(), 3u);
+  EXPECT_EQ(signals_[2], std::string("PropertiesChanged ") + kRootPath + " " + kManagerInterface +
+                             " ScanLevelsOnly");
+  EXPECT_EQ(scan_levels_only(), 1);
 }
 
 TEST_F(LocatorServiceTest, GetPositionIsNoFixUntilTheFirstFix) {
