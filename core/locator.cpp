@@ -35,10 +35,17 @@ std::optional<double> Locator::NextWakeup() const {
   return next;
 }
 
+void Locator::FollowCapabilities() {
+  if (pipeline_.options().ftm != FtmUse::kAuto) return;
+  const RadioCapabilities capabilities = radio_.Capabilities();
+  pipeline_.SetRadioCanRange(capabilities.one_sided || capabilities.two_sided);
+}
+
 LocatorStep Locator::Advance(double now_s) {
   LocatorStep step;
   if (!next_range_s_) next_range_s_ = now_s;
   if (!next_scan_s_) next_scan_s_ = now_s;
+  FollowCapabilities();
 
   for (RadioEvent& event : radio_.Poll(now_s)) {
     if (auto* scan = std::get_if<ScanEvent>(&event)) {
@@ -55,11 +62,7 @@ LocatorStep Locator::Advance(double now_s) {
     if (clock_ms_ && fix) step.update_ms.push_back(clock_ms_() - start_ms);
     if (fix) step.fixes.push_back(std::move(*fix));
   }
-  if (pipeline_.options().ftm == FtmUse::kAuto) {
-    // After the poll: it may have found the device, or lost it.
-    const RadioCapabilities capabilities = radio_.Capabilities();
-    pipeline_.SetRadioCanRange(capabilities.one_sided || capabilities.two_sided);
-  }
+  FollowCapabilities();  // the poll may have found the device, or lost it
   if (exhausted_) return step;
 
   if (now_s >= *next_scan_s_) {

@@ -42,6 +42,9 @@ class Locator {
   bool Finished() const { return radio_.Finished() && exhausted_; }
 
  private:
+  // Tells the pipeline whether the radio can range now ([Ranging] Ftm=auto).
+  void FollowCapabilities();
+
   Pipeline& pipeline_;
   Radio& radio_;
   LocatorOptions options_;

@@ -50,7 +50,8 @@ with tempfile.TemporaryDirectory() as work:
                          "--method", "wls").stdout)
     check(wls["fixes"] > 0 and wls["method"] == "wls", "evaluate --method wls runs")
     # [Ranging] Ftm=auto (the default) positions a recording without ranges (a NIC without an FTM
-    # initiator) from its scan levels; Ftm=yes waits for ranges that never come.
+    # initiator) from its scan levels, as --no-ftm does from the first scan; Ftm=yes waits for
+    # ranges that never come.
     scans_only = os.path.join(work, "scans-only.replay.jsonl")
     with open(scans_only, "w") as f:
         f.writelines(line for line in open(replay) if '"type":"range"' not in line)
@@ -59,7 +60,10 @@ with tempfile.TemporaryDirectory() as work:
     open(ftm_yes, "w").write("[Ranging]\nFtm=yes\n")
     waits = json.loads(run("evaluate", "--site", site, "--replay", scans_only, "--json",
                            "--config", ftm_yes).stdout)
+    no_ftm = json.loads(run("evaluate", "--site", site, "--replay", scans_only, "--json",
+                            "--no-ftm").stdout)
     check(auto["ftm"] == "auto" and auto["fixes"] > 0 and not auto["replays"][0]["ranged"] and
+          (auto["fixes"], auto["error_m"]) == (no_ftm["fixes"], no_ftm["error_m"]) and
           auto["replays"][0]["rssi_used"] > 0 and report["replays"][0]["ranged"] and
           waits["ftm"] == "yes" and waits["fixes"] == 0,
           f"Ftm=auto positions a recording without ranges from its scans ({auto['fixes']} fixes, "
