@@ -524,13 +524,13 @@ void Daemon::RestoreOffsets(const core::OffsetState* carried) {
 
 void Daemon::NoteRanging() {
   if (!engine_ || engine_->pipeline->options().ftm != core::FtmUse::kAuto) return;
+  const bool ranging = engine_->pipeline->ftm_active();
+  if (logged_ranging_ == ranging) return;
   const core::DeviceRadio* device = engine_->backend->device();
   const std::optional<core::RadioHealth> health =
       device ? std::optional(device->Health()) : std::nullopt;
   // Before an interface is found nothing can range, and nothing is scanned either.
   if (health && health->availability == core::RadioAvailability::kNoDevice) return;
-  const bool ranging = engine_->pipeline->ftm_active();
-  if (logged_ranging_ == ranging) return;
   const bool first = !logged_ranging_;
   logged_ranging_ = ranging;
   if (!ranging) {
