@@ -88,8 +88,10 @@ Result<std::unique_ptr<Backend>> Backend::Open(const DaemonOptions& options, dou
                        "the replay backend needs a recording (--replay)");
     }
     RTTLOC_ASSIGN_OR_RETURN(core::Replay replay, core::LoadReplay(options.replay));
-    if (replay.ranges.empty()) {
-      return MakeError(ErrorCode::kInvalidArgument, options.replay + ": no range events to replay");
+    // Scans alone are a recording too: that of a NIC without an FTM initiator.
+    if (replay.ranges.empty() && replay.scans.empty()) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       options.replay + ": no scan or range events to replay");
     }
     backend->backend_start_s_ = FirstTime(replay);
     backend->replay_period_s_ = replay.EndTime() - backend->backend_start_s_ + 1.0;

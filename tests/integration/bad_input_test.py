@@ -72,6 +72,9 @@ class BadInputTest(unittest.TestCase):
         self.assertFailsWithOneLine(["--backend", "replay", "--replay", replay, "--site", SITE],
                                     "bad.replay.jsonl:2")
         self.assertFailsWithOneLine(["--backend", "replay", "--site", SITE], "--replay")
+        empty = self.write("empty.replay.jsonl", '{"format": "rttloc-replay", "version": 1}\n')
+        self.assertFailsWithOneLine(["--backend", "replay", "--replay", empty, "--site", SITE],
+                                    "empty.replay.jsonl: no scan or range events to replay")
 
     def test_record_never_overwrites_a_file_rttlocd_reads(self):
         # --record truncates its file: the recording being replayed, the site, the configuration

@@ -305,6 +305,32 @@ class OffsetsStateTest(unittest.TestCase):
             self.assertRegex(line, r"^\S+ +(2\.4|5|6)GHz +-?\d+\.\d\d +\d+\.\d\d +\d+$")
         self.assertEqual(restarted.stop(), 0, restarted.read_log())
 
+    def test_a_recording_without_ranges_is_positioned_from_its_scans(self):
+        # [Ranging] Ftm=auto (the default): a radio that cannot range, here a recording of scans
+        # alone (as a NIC without an FTM initiator makes), is positioned from its scan levels.
+        lines = harness.read_text(os.path.join(self.sim_dir, "boxstore-1.replay.jsonl")).splitlines()
+        recording = os.path.join(self.state_dir, "scans.replay.jsonl")
+        with open(recording, "w") as f:
+            f.write("\n".join(line for line in lines if '"type":"range"' not in line) + "\n")
+        daemon = harness.Daemon(self.bus, ["--config", self.config, "--backend", "replay",
+                                           "--replay", recording, "--site", self.site,
+                                           "--speed", "4"],
+                                env={"STATE_DIRECTORY": self.state_dir})
+        deadline = time.monotonic() + 60
+        while True:
+            position = harness.ctl(self.bus, "position", "--json")
+            if position.returncode == 0:
+                break
+            if time.monotonic() > deadline or daemon.proc.poll() is not None:
+                self.fail("no fix from scan levels: " + daemon.read_log())
+            time.sleep(0.5)
+        self.assertGreaterEqual(json.loads(position.stdout)["UsedAps"], 3, position.stdout)
+        self.assertIn("the recording holds no ranges: positioning from scan levels alone",
+                      daemon.read_log())
+        status = harness.ctl(self.bus, "status")
+        self.assertIn("Ranging:  none: positions come from scan levels alone", status.stdout)
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+
     def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):
         good = json.dumps({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
                            "written_usec": 1, "offsets": [
