@@ -76,6 +76,9 @@ Result<void> RssiOptions::Validate() const {
     return MakeError(ErrorCode::kInvalidArgument,
                      "RSSI maximum age must be positive and the answered window not negative");
   }
+  if (!(alone_evidence_exponent > 0.0 && alone_evidence_exponent <= 1.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "the RSSI evidence exponent must be in (0, 1]");
+  }
   return Ok();
 }
 
@@ -344,9 +347,10 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     const SiteAp& ap = site_.aps[pending.level.ap_index];
     const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
                                site_.AbsoluteZ(ap.level, ap.position.z()));
-    rates_.push_back(BuildRssiRateVector(rssi_model_, pending.level.level_dbm, p0->p0_dbm,
-                                         p0->sd_db, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m,
-                                         options_.evidence_exponent));
+    rates_.push_back(BuildRssiRateVector(
+        rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m, MaxDistanceTo(ap_m),
+        options_.rate_step_m,
+        ftm_active_ ? options_.evidence_exponent : rssi.alone_evidence_exponent));
     // Under Use=all the BSSID may be in the list already, for its range.
     if (std::find(used.begin(), used.end(), pending.bssid) == used.end()) {
       used.push_back(pending.bssid);

@@ -58,6 +58,11 @@ struct RssiOptions {
   RssiUse use = RssiUse::kUnanswered;
   double max_age_s = 5.0;           // a scan level heard longer ago than this is stale
   double answered_within_s = 10.0;  // an AP with an FTM success this recent is answering
+  // Likelihood tempering of a level when positioning from scan levels alone (docs/models.md section
+  // 8): each scan's level enters once, seconds apart, so none by default (measured: BENCHMARKS.md,
+  // "Issue 5: RSSI ranging"). While ranging, levels are tempered as one-sided ranges are
+  // (PipelineOptions::evidence_exponent), so that their weight against FTM follows from the models.
+  double alone_evidence_exponent = 1.0;
   RssiModelParams model;
   RssiCalibrationOptions calibration;
 
@@ -71,8 +76,8 @@ struct PipelineOptions {
   OneSidedModelParams one_sided;
   TwoSidedModelParams two_sided;
   double rate_step_m = 0.1;  // spacing of the rate vectors' distances
-  // Likelihood tempering for correlated errors (docs/models.md section 3): one-sided ranges and
-  // RSSI, and two-sided ranges, whose errors are mostly the part that repeats from epoch to epoch.
+  // Likelihood tempering for correlated errors (docs/models.md section 3): one-sided ranges, and
+  // two-sided ranges, whose errors are mostly the part that repeats from epoch to epoch.
   double evidence_exponent = 0.3;
   double two_sided_evidence_exponent = 0.1;
   int burst_size = 2;

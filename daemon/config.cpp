@@ -224,6 +224,8 @@ void AddRssiKeys(std::vector<Key>& k) {
                   [r](const Config& c) {
                     return std::string(core::RssiUseName(r(const_cast<Config&>(c)).use));
                   }});
+  k.push_back(DoubleKey("Rssi", "AloneEvidenceExponent", 0.01, 1.0,
+                        [r](Config& c) -> double& { return r(c).alone_evidence_exponent; }));
   k.push_back(DoubleKey("Rssi", "MaxAgeSec", 0.01, 3600.0,
                         [r](Config& c) -> double& { return r(c).max_age_s; }));
   k.push_back(DoubleKey("Rssi", "AnsweredWithinSec", 0.0, 3600.0,

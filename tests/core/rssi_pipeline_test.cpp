@@ -150,6 +150,32 @@ TEST(RssiPipelineTest, AutoGivesARadioWithoutRangesFixesFromItsScans) {
   }
 }
 
+// Levels are tempered by [Rssi] AloneEvidenceExponent when they are all there is, and as one-sided
+// ranges are ([Model] EvidenceExponent) while ranging.
+TEST(RssiPipelineTest, LevelsAloneHaveTheirOwnExponent) {
+  const Site site = NineAps();
+  const Eigen::Vector3d device(8.0, 20.0, 1.2);
+  auto accuracy_m = [&](FtmUse ftm, double alone_exponent) {
+    PipelineOptions options = RssiOnly();
+    options.ftm = ftm;
+    options.rssi.use = RssiUse::kAll;
+    options.rssi.alone_evidence_exponent = alone_exponent;
+    auto pipeline = Pipeline::Create(site, options);
+    EXPECT_TRUE(pipeline.has_value());
+    std::optional<Fix> fix = (*pipeline)->OnScan(ScanFrom(site, device, 0.0, options.rssi.model));
+    if (ftm == FtmUse::kYes) {
+      RangeEvent empty;
+      empty.t_s = 0.25;
+      fix = (*pipeline)->OnRange(empty);
+    }
+    EXPECT_TRUE(fix.has_value());
+    return fix ? fix->accuracy_m : 0.0;
+  };
+  // Untempered evidence gives a sharper posterior.
+  EXPECT_LT(accuracy_m(FtmUse::kNo, 1.0), 0.8 * accuracy_m(FtmUse::kNo, 0.3));
+  EXPECT_DOUBLE_EQ(accuracy_m(FtmUse::kYes, 1.0), accuracy_m(FtmUse::kYes, 0.3));
+}
+
 TEST(RssiPipelineTest, WithFtmScansWaitForTheNextEpoch) {
   const Site site = NineAps();
   PipelineOptions options = RssiOnly();
