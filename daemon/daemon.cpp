@@ -397,6 +397,8 @@ sd::ManagerInfo Daemon::ManagerState(double host_now_s) const {
   info.scan_levels_only = !e.pipeline->ftm_active();
   if (const core::DeviceRadio* device = e.backend->device()) {
     const core::RadioHealth health = device->Health();
+    // Without a device nothing is positioned, from scans or otherwise.
+    if (health.availability == core::RadioAvailability::kNoDevice) info.scan_levels_only = false;
     // Without FTM ([Ranging] Ftm=no, or auto on a NIC that cannot range) it positions from its
     // scans.
     const bool scans_suffice =

@@ -167,7 +167,7 @@ if have_daemon; then
       n=$((n + 1)); [ "$n" -gt $(($2 * 5)) ] && return 1; sleep 0.2
     done
   }
-  manager() { echo "State $(prop /org/rttloc/Locator1 Manager State), StateReason $(prop /org/rttloc/Locator1 Manager StateReason)"; }
+  manager() { echo "State $(prop /org/rttloc/Locator1 Manager State), StateReason $(prop /org/rttloc/Locator1 Manager StateReason), ScanLevelsOnly $(prop /org/rttloc/Locator1 Manager ScanLevelsOnly)"; }
   # Recorded, so the results the daemon got (the watchdog's reason among them) can be read back.
   start_daemon --record /tmp/kill.replay.jsonl
   wait_for /tmp/medium2.log '^hanging' 30 && kill -9 "$medium"
@@ -177,10 +177,11 @@ if have_daemon; then
     grep -o '"reason":"[^"]*"' /tmp/kill.replay.jsonl | sort | uniq -c | sed 's/^/INFO recorded: /'
     pass "$kill_name"
     hwsim-medium del-radio "$idx"
-    if state_is '"no-device"' 15; then
+    # Without a device nothing is positioned: not from scan levels either (Ftm=auto).
+    if state_is '"no-device"' 15 && [ "$(prop /org/rttloc/Locator1 Manager ScanLevelsOnly)" = "b false" ]; then
       echo "INFO busctl after deleting the radio: $(manager)"
       new_radio
-      if state_is '"ranging"' 45; then
+      if state_is '"ranging"' 45 && [ "$(prop /org/rttloc/Locator1 Manager ScanLevelsOnly)" = "b false" ]; then
         echo "INFO busctl after the radio came back: $(manager)"
         pass "$back_name"
       else
