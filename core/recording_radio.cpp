@@ -18,8 +18,7 @@ RecordingRadio::RecordingRadio(Radio& inner, std::ostream& out,
 
 std::vector<RadioEvent> RecordingRadio::Poll(double now_s) {
   std::vector<RadioEvent> events = inner_.Poll(now_s);
-  const std::optional<DeviceIdentity> identity =
-      device_ ? device_->Identity() : std::optional<DeviceIdentity>({fixed_device_, ""});
+  const std::optional<DeviceIdentity> identity = Identity();
   if (identity && !identity->name.empty() && identity->name != written_device_) {
     // Before this poll's events, which are the new device's.
     double t_s = now_s;

@@ -45,7 +45,7 @@ class RecordingRadio final : public DeviceRadio {
   }
   RadioHealth Health() const override { return device_ ? device_->Health() : RadioHealth{}; }
   std::optional<DeviceIdentity> Identity() const override {
-    return device_ ? device_->Identity() : std::optional<DeviceIdentity>(DeviceIdentity{});
+    return device_ ? device_->Identity() : std::optional<DeviceIdentity>({fixed_device_, ""});
   }
 
   size_t events_written() const { return written_; }

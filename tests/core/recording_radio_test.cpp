@@ -150,6 +150,7 @@ TEST(RecordingRadioTest, ARadioThatIsNoDeviceIsTheDeviceItIsNamed) {
   ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
   EXPECT_EQ(replay->devices, (std::vector<DeviceEvent>{{2.0, "rttloc sim"}}));
   EXPECT_EQ(replay->FirstDevice(), "rttloc sim");
+  EXPECT_EQ(recorder.Identity(), (DeviceIdentity{"rttloc sim", ""}));  // as it records it
 }
 
 }  // namespace
