@@ -428,6 +428,16 @@ std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
   fix.z_m = fix.estimate.z_m;
   fix.level = fix.estimate.level;
   fix.accuracy_m = fix.estimate.accuracy_m;
+  if (!ftm_active_) {
+    // Shadowing belongs to the place, but each scan's levels enter as new evidence, so from levels
+    // alone the posterior narrows faster than its error falls. Repeated scans cannot average out
+    // a place's shadowing: the radius is never smaller than this scan's levels alone give.
+    if (!scan_alone_) scan_alone_.emplace(map_);
+    scan_alone_->ResetUniform();
+    scan_alone_->Update(rates_);
+    fix.accuracy_m = std::max(fix.accuracy_m, estimator_.Compute(*scan_alone_).accuracy_m);
+    fix.estimate.accuracy_m = fix.accuracy_m;
+  }
   track_.emplace_back(t_s, fix.estimate.mean_m);
   while (track_.size() > 1 && t_s - track_.front().first > options_.motion.speed_window_s) {
     track_.pop_front();

@@ -180,6 +180,8 @@ class Pipeline {
   bool ftm_active_;
   GridMap map_;
   GridPosterior posterior_;
+  // Levels alone: this scan's evidence from a uniform start (made when first needed).
+  std::optional<GridPosterior> scan_alone_;
   Transition transition_;
   Estimator estimator_;
   OneSidedModel one_sided_;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 
+#include "core/estimate.h"
 #include "core/locator.h"
 #include "core/pipeline.h"
 #include "core/replay_radio.h"
@@ -174,6 +175,29 @@ TEST(RssiPipelineTest, LevelsAloneHaveTheirOwnExponent) {
   // Untempered evidence gives a sharper posterior.
   EXPECT_LT(accuracy_m(FtmUse::kNo, 1.0), 0.8 * accuracy_m(FtmUse::kNo, 0.3));
   EXPECT_DOUBLE_EQ(accuracy_m(FtmUse::kYes, 1.0), accuracy_m(FtmUse::kYes, 0.3));
+}
+
+// From levels alone, scans repeated at one place cannot average out its shadowing: the posterior
+// narrows with each scan, but the radius stays at what one scan's levels give.
+TEST(RssiPipelineTest, LevelsAloneKeepOneScansRadius) {
+  const Site site = NineAps();
+  const PipelineOptions options = RssiOnly();
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  const Eigen::Vector3d device(8.0, 20.0, 1.2);
+  const std::optional<Fix> first =
+      (*pipeline)->OnScan(ScanFrom(site, device, 0.0, options.rssi.model));
+  ASSERT_TRUE(first.has_value());
+  std::optional<Fix> last;
+  for (int k = 1; k < 10; ++k) {
+    last = (*pipeline)->OnScan(ScanFrom(site, device, 3.0 * k, options.rssi.model));
+  }
+  ASSERT_TRUE(last.has_value());
+  Estimator estimator;
+  const double posterior_m = estimator.Compute((*pipeline)->posterior()).accuracy_m;
+  EXPECT_LT(posterior_m, 0.8 * first->accuracy_m);
+  EXPECT_NEAR(last->accuracy_m, first->accuracy_m, 1e-3 * first->accuracy_m);
+  EXPECT_LT((last->position_m - device.head<2>()).norm(), 2.0);
 }
 
 TEST(RssiPipelineTest, WithFtmScansWaitForTheNextEpoch) {
