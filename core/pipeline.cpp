@@ -310,6 +310,7 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
     }
     used.push_back(result.bssid);
     ++counters_.used;
+    last_range_used_s_ = event.t_s;
   }
   calibrator_.Observe(event.t_s, observed_, LastPriorFix());
   std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, std::move(used));
@@ -326,6 +327,8 @@ std::optional<PriorFix> Pipeline::LastPriorFix() const {
 std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used) {
   std::vector<RssiLevel> levels;
   const RssiOptions& rssi = options_.rssi;
+  levels_alone_ =
+      !ftm_active_ || !last_range_used_s_ || t_s - *last_range_used_s_ > rssi.answered_within_s;
   const bool rssi_in_grid =
       options_.method == PositionMethod::kGrid && (rssi.use != RssiUse::kOff || !ftm_active_);
   for (const PendingLevel& pending : pending_levels_) {
@@ -350,7 +353,7 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     rates_.push_back(BuildRssiRateVector(
         rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m, MaxDistanceTo(ap_m),
         options_.rate_step_m,
-        ftm_active_ ? options_.evidence_exponent : rssi.alone_evidence_exponent));
+        levels_alone_ ? rssi.alone_evidence_exponent : options_.evidence_exponent));
     // Under Use=all the BSSID may be in the list already, for its range.
     if (std::find(used.begin(), used.end(), pending.bssid) == used.end()) {
       used.push_back(pending.bssid);
@@ -428,7 +431,7 @@ std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
   fix.z_m = fix.estimate.z_m;
   fix.level = fix.estimate.level;
   fix.accuracy_m = fix.estimate.accuracy_m;
-  if (!ftm_active_) {
+  if (levels_alone_) {
     // Shadowing belongs to the place, but each scan's levels enter as new evidence, so from levels
     // alone the posterior narrows faster than its error falls. Repeated scans cannot average out
     // a place's shadowing: the radius is never smaller than this scan's levels alone give.

@@ -58,9 +58,10 @@ struct RssiOptions {
   RssiUse use = RssiUse::kUnanswered;
   double max_age_s = 5.0;           // a scan level heard longer ago than this is stale
   double answered_within_s = 10.0;  // an AP with an FTM success this recent is answering
-  // Likelihood tempering of a level when positioning from scan levels alone (docs/models.md section
-  // 8): each scan's level enters once, seconds apart, so none by default (measured: BENCHMARKS.md,
-  // "Issue 5: RSSI ranging"). While ranging, levels are tempered as one-sided ranges are
+  // Likelihood tempering of a level when positioning from scan levels alone (without FTM, or while
+  // no range has been usable for `answered_within_s`; docs/models.md section 8): each scan's level
+  // enters once, seconds apart, so none by default (measured: BENCHMARKS.md, "Issue 5: RSSI
+  // ranging"). Beside ranges, levels are tempered as one-sided ranges are
   // (PipelineOptions::evidence_exponent), so that their weight against FTM follows from the models.
   double alone_evidence_exponent = 1.0;
   RssiModelParams model;
@@ -148,6 +149,9 @@ class Pipeline {
   const PipelineOptions& options() const { return options_; }
   // Whether it ranges (FtmUse): if not, each scan is an epoch, positioned from its levels.
   bool ftm_active() const { return ftm_active_; }
+  // Whether the last epoch positioned from scan levels alone: without FTM, or while ranging when no
+  // range has been usable for RssiOptions::answered_within_s (nothing answers, or no offset yet).
+  bool levels_alone() const { return levels_alone_; }
   // Whether the radio can range now (a mode in its RadioCapabilities); FtmUse::kAuto follows it.
   void SetRadioCanRange(bool can_range);
   const std::optional<Fix>& last_fix() const { return last_fix_; }
@@ -191,6 +195,8 @@ class Pipeline {
   RssiCalibrator rssi_calibrator_;
   ApTable aps_;
   std::optional<double> last_time_s_;
+  std::optional<double> last_range_used_s_;  // the last epoch with a range in its evidence
+  bool levels_alone_ = false;
   std::optional<Fix> last_fix_;
   PipelineCounters counters_;
   std::vector<RateVector> rates_;

@@ -152,9 +152,11 @@ TEST(RssiPipelineTest, AutoGivesARadioWithoutRangesFixesFromItsScans) {
 }
 
 // Levels are tempered by [Rssi] AloneEvidenceExponent when they are all there is, and as one-sided
-// ranges are ([Model] EvidenceExponent) while ranging.
+// ranges are ([Model] EvidenceExponent) beside usable ranges.
 TEST(RssiPipelineTest, LevelsAloneHaveTheirOwnExponent) {
-  const Site site = NineAps();
+  Site site = NineAps();
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
   const Eigen::Vector3d device(8.0, 20.0, 1.2);
   auto accuracy_m = [&](FtmUse ftm, double alone_exponent) {
     PipelineOptions options = RssiOnly();
@@ -163,18 +165,61 @@ TEST(RssiPipelineTest, LevelsAloneHaveTheirOwnExponent) {
     options.rssi.alone_evidence_exponent = alone_exponent;
     auto pipeline = Pipeline::Create(site, options);
     EXPECT_TRUE(pipeline.has_value());
-    std::optional<Fix> fix = (*pipeline)->OnScan(ScanFrom(site, device, 0.0, options.rssi.model));
+    if (ftm == FtmUse::kYes) {
+      EXPECT_TRUE((*pipeline)->OnRange(OneSidedRangesFrom(site, device, 0.0, 3)));
+    }
+    std::optional<Fix> fix = (*pipeline)->OnScan(ScanFrom(site, device, 0.1, options.rssi.model));
     if (ftm == FtmUse::kYes) {
       RangeEvent empty;
       empty.t_s = 0.25;
       fix = (*pipeline)->OnRange(empty);
     }
+    EXPECT_EQ((*pipeline)->levels_alone(), ftm == FtmUse::kNo);
     EXPECT_TRUE(fix.has_value());
     return fix ? fix->accuracy_m : 0.0;
   };
   // Untempered evidence gives a sharper posterior.
   EXPECT_LT(accuracy_m(FtmUse::kNo, 1.0), 0.8 * accuracy_m(FtmUse::kNo, 0.3));
   EXPECT_DOUBLE_EQ(accuracy_m(FtmUse::kYes, 1.0), accuracy_m(FtmUse::kYes, 0.3));
+}
+
+// Ranging, but no range usable for [Rssi] AnsweredWithinSec (no AP answers): the levels are all the
+// evidence, and are taken as they are without FTM (exponent, radius).
+TEST(RssiPipelineTest, WhenNothingAnswersTheLevelsAreAlone) {
+  Site site = NineAps();
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  PipelineOptions options = RssiOnly();
+  options.ftm = FtmUse::kYes;
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  const Eigen::Vector3d device(8.0, 20.0, 1.2);
+  auto unanswered = [&](double t_s) {
+    RangeEvent ranges = OneSidedRangesFrom(site, device, t_s, site.aps.size());
+    for (RangeResult& result : ranges.results) result.status = RangeStatus::kNoResponse;
+    return ranges;
+  };
+  ASSERT_TRUE((*pipeline)->OnRange(OneSidedRangesFrom(site, device, 0.0, 3)));
+  EXPECT_FALSE((*pipeline)->levels_alone());
+  EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, device, 5.0, options.rssi.model)));
+  ASSERT_TRUE((*pipeline)->OnRange(unanswered(5.25)));  // 5.25 s since the last usable range
+  EXPECT_FALSE((*pipeline)->levels_alone());
+  EXPECT_FALSE((*pipeline)->OnScan(ScanFrom(site, device, 12.0, options.rssi.model)));
+  const std::optional<Fix> alone = (*pipeline)->OnRange(unanswered(12.25));  // 12.25 s
+  ASSERT_TRUE(alone.has_value());
+  EXPECT_TRUE((*pipeline)->levels_alone());
+
+  // Its radius is at least what one scan's levels give from nothing, as without FTM.
+  PipelineOptions without = RssiOnly();
+  auto scans_only = Pipeline::Create(site, without);
+  ASSERT_TRUE(scans_only.has_value());
+  const std::optional<Fix> one_scan =
+      (*scans_only)->OnScan(ScanFrom(site, device, 0.0, without.rssi.model));
+  ASSERT_TRUE(one_scan.has_value());
+  EXPECT_GE(alone->accuracy_m, one_scan->accuracy_m - 1e-9);
+
+  ASSERT_TRUE((*pipeline)->OnRange(OneSidedRangesFrom(site, device, 13.0, 3)));
+  EXPECT_FALSE((*pipeline)->levels_alone());
 }
 
 // From levels alone, scans repeated at one place cannot average out its shadowing: the posterior
