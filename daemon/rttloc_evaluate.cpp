@@ -52,6 +52,7 @@ struct EvaluateArgs {
   std::string trace;
   std::string state;       // rttlocd's offsets state file to start every replay from
   std::string save_state;  // where to write the offsets learned by the last replay
+  bool chain = false;      // each replay starts from what the one before it ended with
 };
 
 double SteadyMs() {
@@ -110,6 +111,7 @@ int Run(const EvaluateArgs& args) {
     }
     stored = std::move(*state);
   }
+  std::string state_source = args.state;  // names `stored` in log lines
   std::ofstream trace;
   if (!args.trace.empty()) {
     trace.open(args.trace);
@@ -163,7 +165,7 @@ int Run(const EvaluateArgs& args) {
     }
     // As rttlocd keeps learned offsets (docs/daemon.md "Learned offsets"): each Wi-Fi device the
     // recording names starts from its own, and what was learned with one is kept for it.
-    OffsetBook book(stored.value_or(core::OffsetState{site->name, 0, {}}), args.state);
+    OffsetBook book(stored.value_or(core::OffsetState{site->name, 0, {}}), state_source);
     const auto stale_offsets = [&] {
       for (const core::StaleOffset& stale : (*session)->pipeline().TakeStaleOffsets()) {
         std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(),
@@ -208,6 +210,10 @@ int Run(const EvaluateArgs& args) {
     offsets = nlohmann::json::array();
     last_offsets = (*session)->pipeline().Offsets();
     to_save = book.ToSave((*session)->pipeline(), now_usec);
+    if (args.chain) {  // as rttlocd restarting between the recordings would
+      stored = to_save;
+      state_source = "what " + path + " ended with";
+    }
     for (const core::LearnedOffset& offset : last_offsets) {
       offsets.push_back({{"oui", offset.key.oui.ToString()},
                          {"band", std::string(core::SubBandName(offset.key.band))},
@@ -299,10 +305,14 @@ void RegisterEvaluate(CLI::App& app) {
   command->add_option("--trace", args->trace, "write every fix as a JSON line to this file");
   command->add_option("--state", args->state,
                       "start every replay from the offsets in this rttlocd state file that "
-                      "are its Wi-Fi device's, as rttlocd does after a restart");
+                      "are its Wi-Fi device's, as rttlocd does after a restart (with "
+                      "--chain, only the first)");
   command->add_option("--save-state", args->save_state,
                       "write the offsets learned by the last replay as an rttlocd state file, "
                       "for its Wi-Fi device");
+  command->add_flag("--chain", args->chain,
+                    "start each replay from the offsets and P0s the one before it ended with, "
+                    "as rttlocd restarting between them would (the first from --state, if any)");
   command->callback([args]() { CommandStatus() = Run(*args); });
 }
 

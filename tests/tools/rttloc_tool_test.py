@@ -130,6 +130,16 @@ with tempfile.TemporaryDirectory() as work:
     check(again["fixes"] > first["fixes"],
           f"evaluate --state starts from the saved offsets: fixes at once ({again['fixes']} "
           f"against {first['fixes']})")
+    chained = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay,
+                             blind_replay, "--json", "--chain").stdout)["replays"]
+    check([(r["fixes"], r["error_m"]) for r in chained] ==
+          [(first["fixes"], first["error_m"]), (again["fixes"], again["error_m"])],
+          "evaluate --chain starts the second replay from what the first ended with, as "
+          "--save-state then --state do")
+    unchained = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay,
+                               blind_replay, "--json").stdout)["replays"]
+    check(unchained[1]["fixes"] == first["fixes"],
+          "without --chain every replay starts from nothing learned")
     # A recording that names its Wi-Fi device (rttlocd --record writes a device line) saves its
     # offsets under that device, and does not start from another device's.
     lines = open(blind_replay).read().splitlines()
