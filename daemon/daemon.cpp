@@ -50,6 +50,7 @@ namespace {
 
 constexpr double kHousekeepingS = 1.0;
 constexpr double kErrorLogIntervalS = 10.0;
+constexpr double kLevelsAloneLogIntervalS = 60.0;
 
 std::filesystem::path Absolute(const std::filesystem::path& path,
                                const std::filesystem::path& base) {
@@ -312,6 +313,7 @@ void Daemon::Step() {
     for (size_t i = 0; i < step.fixes.size(); ++i) {
       Publish(step.fixes[i], i < step.update_ms.size() ? step.update_ms[i] : NAN);
     }
+    NoteLevelsAlone(host_now, !step.fixes.empty());
     for (const core::StaleOffset& stale : e.pipeline->TakeStaleOffsets()) {
       Log(LogLevel::kWarning, "%s", core::StaleOffsetMessage(stale).c_str());
     }
@@ -545,6 +547,24 @@ void Daemon::NoteRanging() {
         why.c_str());
   } else if (!first) {
     Log(LogLevel::kInfo, "the Wi-Fi device can range now: positioning from FTM ranges");
+  }
+}
+
+void Daemon::NoteLevelsAlone(double host_now_s, bool fixed) {
+  if (!engine_ || !engine_->pipeline->ftm_active()) return;  // NoteRanging's case
+  const bool alone = engine_->pipeline->levels_alone();
+  if (alone == logged_levels_alone_ || (alone && !fixed)) return;
+  if (host_now_s - levels_alone_logged_s_ < kLevelsAloneLogIntervalS) return;
+  logged_levels_alone_ = alone;
+  levels_alone_logged_s_ = host_now_s;
+  if (alone) {
+    Log(LogLevel::kInfo,
+        "no FTM range usable in the last %g s or since the start ([Rssi] AnsweredWithinSec: no "
+        "AP answers, or its offset is still being learned): positioning from scan levels alone, "
+        "coarsely",
+        engine_->pipeline->options().rssi.answered_within_s);
+  } else {
+    Log(LogLevel::kInfo, "FTM ranges are usable again: positioning from them");
   }
 }
 

@@ -331,6 +331,46 @@ class OffsetsStateTest(unittest.TestCase):
         self.assertIn("Ranging:  none: positions come from scan levels alone", status.stdout)
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
 
+    def test_while_no_range_is_usable_fixes_come_from_scan_levels(self):
+        # A radio that ranges, but after its first burst no AP answers: once no range has been
+        # usable for [Rssi] AnsweredWithinSec, fixes come from scan levels alone, and the journal
+        # says so.
+        lines = harness.read_text(os.path.join(self.sim_dir, "boxstore-1.replay.jsonl")).splitlines()
+        recording = os.path.join(self.state_dir, "unanswered.replay.jsonl")
+        ranges = 0
+        with open(recording, "w") as f:
+            for line in lines:
+                event = json.loads(line)
+                if event.get("type") == "range":
+                    ranges += 1
+                    if ranges > 1:
+                        for result in event["results"]:
+                            result["status"] = "no_response"
+                            for field in ("dist_m", "dist_sd_m", "rssi_dbm", "successes"):
+                                result.pop(field, None)
+                f.write(json.dumps(event) + "\n")
+        with open(self.config, "a") as f:
+            f.write("[Rssi]\nAnsweredWithinSec=1\n")
+        daemon = harness.Daemon(self.bus, ["--config", self.config, "--backend", "replay",
+                                           "--replay", recording, "--site", self.site,
+                                           "--speed", "4"],
+                                env={"STATE_DIRECTORY": self.state_dir})
+        message = ("no FTM range usable in the last 1 s or since the start ([Rssi] "
+                   "AnsweredWithinSec: no AP answers, or its offset is still being learned): "
+                   "positioning from scan levels alone")
+        deadline = time.monotonic() + 60
+        while message not in daemon.read_log():
+            if time.monotonic() > deadline or daemon.proc.poll() is not None:
+                self.fail("no fix from scan levels: " + daemon.read_log())
+            time.sleep(0.5)
+        position = harness.ctl(self.bus, "position", "--json")
+        self.assertEqual(position.returncode, 0, position.stderr)
+        self.assertGreaterEqual(json.loads(position.stdout)["UsedAps"], 3, position.stdout)
+        self.assertNotIn("the recording holds no ranges", daemon.read_log())
+        # ScanLevelsOnly says whether the daemon ranges, and it does.
+        self.assertNotIn("Ranging:  none", harness.ctl(self.bus, "status").stdout)
+        self.assertEqual(daemon.stop(), 0, daemon.read_log())
+
     def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):
         good = json.dumps({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
                            "written_usec": 1, "offsets": [
