@@ -550,10 +550,10 @@ void Daemon::NoteRanging() {
   }
 }
 
-void Daemon::NoteLevelsAlone(double host_now_s, bool fixed) {
+void Daemon::NoteLevelsAlone(double host_now_s, bool had_fix) {
   if (!engine_ || !engine_->pipeline->ftm_active()) return;  // NoteRanging's case
   const bool alone = engine_->pipeline->levels_alone();
-  if (alone == logged_levels_alone_ || (alone && !fixed)) return;
+  if (alone == logged_levels_alone_ || (alone && !had_fix)) return;
   if (host_now_s - levels_alone_logged_s_ < kLevelsAloneLogIntervalS) return;
   logged_levels_alone_ = alone;
   levels_alone_logged_s_ = host_now_s;

@@ -69,7 +69,7 @@ class Daemon {
   void NoteRanging();
   // Logs when, while ranging, fixes come from scan levels alone because no range has been usable
   // for [Rssi] AnsweredWithinSec, and when ranges are usable again; a line a minute at most.
-  void NoteLevelsAlone(double host_now_s, bool fixed);
+  void NoteLevelsAlone(double host_now_s, bool had_fix);
   // Manager.ForgetOffsets: every device's learned offsets, in the pipeline and on disk; how many.
   core::Result<uint32_t> ForgetOffsets();
   // Writes the learned offsets to the state file if they changed since it was read or written, or
