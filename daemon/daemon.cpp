@@ -43,6 +43,8 @@ struct Daemon::Engine {
   size_t radio_errors = 0;
   bool finished = false;
   int immediate_wakeups = 0;  // consecutive wakeups already due: a scheduling bug must not spin
+  bool logged_levels_alone = false;                // Daemon::NoteLevelsAlone
+  double levels_alone_logged_s = -1e300;           // backend clock
   std::unique_ptr<core::RecordingRadio> recorder;  // --record: between the backend and the locator
 };
 
@@ -313,7 +315,7 @@ void Daemon::Step() {
     for (size_t i = 0; i < step.fixes.size(); ++i) {
       Publish(step.fixes[i], i < step.update_ms.size() ? step.update_ms[i] : NAN);
     }
-    NoteLevelsAlone(host_now, !step.fixes.empty());
+    NoteLevelsAlone(now_s, !step.fixes.empty());
     for (const core::StaleOffset& stale : e.pipeline->TakeStaleOffsets()) {
       Log(LogLevel::kWarning, "%s", core::StaleOffsetMessage(stale).c_str());
     }
@@ -550,19 +552,20 @@ void Daemon::NoteRanging() {
   }
 }
 
-void Daemon::NoteLevelsAlone(double host_now_s, bool had_fix) {
+void Daemon::NoteLevelsAlone(double now_s, bool had_fix) {
   if (!engine_ || !engine_->pipeline->ftm_active()) return;  // NoteRanging's case
-  const bool alone = engine_->pipeline->levels_alone();
-  if (alone == logged_levels_alone_ || (alone && !had_fix)) return;
-  if (host_now_s - levels_alone_logged_s_ < kLevelsAloneLogIntervalS) return;
-  logged_levels_alone_ = alone;
-  levels_alone_logged_s_ = host_now_s;
+  Engine& e = *engine_;
+  const bool alone = e.pipeline->levels_alone();
+  if (alone == e.logged_levels_alone || (alone && !had_fix)) return;
+  if (now_s - e.levels_alone_logged_s < kLevelsAloneLogIntervalS) return;
+  e.logged_levels_alone = alone;
+  e.levels_alone_logged_s = now_s;
   if (alone) {
     Log(LogLevel::kInfo,
         "no FTM range usable in the last %g s or since the start ([Rssi] AnsweredWithinSec: no "
         "AP answers, or its offset is still being learned): positioning from scan levels alone, "
         "coarsely",
-        engine_->pipeline->options().rssi.answered_within_s);
+        e.pipeline->options().rssi.answered_within_s);
   } else {
     Log(LogLevel::kInfo, "FTM ranges are usable again: positioning from them");
   }

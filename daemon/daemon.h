@@ -68,8 +68,9 @@ class Daemon {
   // Logs when [Ranging] Ftm=auto turns to positioning from scan levels alone, and back.
   void NoteRanging();
   // Logs when, while ranging, fixes come from scan levels alone because no range has been usable
-  // for [Rssi] AnsweredWithinSec, and when ranges are usable again; a line a minute at most.
-  void NoteLevelsAlone(double host_now_s, bool had_fix);
+  // for [Rssi] AnsweredWithinSec, and when ranges are usable again; a line a minute of the
+  // backend's clock (`now_s`) at most.
+  void NoteLevelsAlone(double now_s, bool had_fix);
   // Manager.ForgetOffsets: every device's learned offsets, in the pipeline and on disk; how many.
   core::Result<uint32_t> ForgetOffsets();
   // Writes the learned offsets to the state file if they changed since it was read or written, or
@@ -117,10 +118,8 @@ class Daemon {
   OffsetBook offsets_;  // every device's learned offsets; which one the pipeline holds
   std::optional<core::DeviceIdentity> logged_device_;
   std::optional<bool> logged_ranging_;
-  bool logged_levels_alone_ = false;
-  double levels_alone_logged_s_ = -1e9;  // host clock
-  double next_save_s_ = 0.0;             // host clock
-  bool save_failing_ = false;            // one warning per run of failures
+  double next_save_s_ = 0.0;   // host clock
+  bool save_failing_ = false;  // one warning per run of failures
   double last_error_log_s_ = -1e9;
   size_t suppressed_errors_ = 0;
 };

@@ -334,7 +334,8 @@ class OffsetsStateTest(unittest.TestCase):
     def test_while_no_range_is_usable_fixes_come_from_scan_levels(self):
         # A radio that ranges, but after its first burst no AP answers: once no range has been
         # usable for [Rssi] AnsweredWithinSec, fixes come from scan levels alone, and the journal
-        # says so.
+        # says so. The 5 s recording loops, each round's first burst answered, so the journal's
+        # two lines would alternate every round but for their limit of one a minute.
         lines = harness.read_text(os.path.join(self.sim_dir, "boxstore-1.replay.jsonl")).splitlines()
         recording = os.path.join(self.state_dir, "unanswered.replay.jsonl")
         ranges = 0
@@ -353,7 +354,7 @@ class OffsetsStateTest(unittest.TestCase):
             f.write("[Rssi]\nAnsweredWithinSec=1\n")
         daemon = harness.Daemon(self.bus, ["--config", self.config, "--backend", "replay",
                                            "--replay", recording, "--site", self.site,
-                                           "--speed", "4"],
+                                           "--speed", "20"],
                                 env={"STATE_DIRECTORY": self.state_dir})
         message = ("no FTM range usable in the last 1 s or since the start ([Rssi] "
                    "AnsweredWithinSec: no AP answers, or its offset is still being learned): "
@@ -369,6 +370,16 @@ class OffsetsStateTest(unittest.TestCase):
         self.assertNotIn("the recording holds no ranges", daemon.read_log())
         # ScanLevelsOnly says whether the daemon ranges, and it does.
         self.assertNotIn("Ranging:  none", harness.ctl(self.bus, "status").stdout)
+        # A minute of the recording's clock later (3 s at --speed 20), a round's answered burst.
+        again = "FTM ranges are usable again: positioning from them"
+        while again not in daemon.read_log():
+            if time.monotonic() > deadline or daemon.proc.poll() is not None:
+                self.fail("ranges never usable again: " + daemon.read_log())
+            time.sleep(0.2)
+        time.sleep(1.5)  # some 30 s of rounds more, each with its answered burst
+        log = daemon.read_log()
+        self.assertEqual(log.count(message), 1, log)
+        self.assertEqual(log.count(again), 1, log)
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
 
     def test_a_torn_state_file_is_set_aside_and_the_daemon_runs_on(self):
