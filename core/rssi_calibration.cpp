@@ -2,26 +2,29 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/nelder_mead.h"
 
 namespace rttloc::core {
 namespace {
 
-constexpr double kDistanceBinM = 1.0;
 constexpr double kP0SearchLowDbm = -90.0, kP0SearchHighDbm = 10.0;
-// The floor mixture's refits: a 0.5 dB grid 20 dB either side of the band's first P0, and about
+// The floor's points for the scans' joint likelihood, about 4 m apart: no place is more than 2.9 m
+// from one, which changes the path loss to an AP 10 m away by at most 3.3 dB (n = 3), half the
+// shadowing sd (tests/core/rssi_calibration_test.cpp compares the fit with a 1 m floor's).
+constexpr double kFloorLatticeM = 4.0;
+// log p(L | mu) is tabulated over L - mu in steps that divide the P0 grids' 0.5 dB, so that a P0
+// step is a whole number of table steps.
+constexpr double kTableStepDb = 0.05, kTableReachDb = 160.0;
+constexpr double kInitStepDb = 0.5, kInitFineStepDb = 0.05;
+// The floor's refits: a 0.5 dB grid 20 dB either side of the band's first P0, and about
 // 70 scans of levels (a store's scan hears 40-45), several minutes, so that one start's place does
 // not decide.
 constexpr double kFloorGridStepDb = 0.5, kFloorGridReachDb = 20.0;
 constexpr size_t kFloorGridSize =
     static_cast<size_t>(2.0 * kFloorGridReachDb / kFloorGridStepDb) + 1;
 constexpr size_t kFloorWindowLevels = 3000;
-
-// P(N(mean, sd^2) >= threshold).
-double Above(double threshold, double mean, double sd) {
-  return 0.5 * std::erfc((threshold - mean) / (sd * std::sqrt(2.0)));
-}
 
 }  // namespace
 
@@ -41,10 +44,29 @@ Result<void> RssiCalibrationOptions::Validate() const {
 
 RssiCalibrator::RssiCalibrator(const Site& site, const GridMap& map, const RssiModel& model,
                                const RssiCalibrationOptions& options)
-    : model_(&model), map_(&map), options_(options) {
+    : model_(&model), options_(options) {
   for (const SiteAp& ap : site.aps) {
     ap_positions_m_.emplace_back(ap.position.x(), ap.position.y(),
                                  site.AbsoluteZ(ap.level, ap.position.z()));
+  }
+  // A floor too small or too cluttered for the lattice takes every free cell.
+  for (int stride :
+       {std::max(1, static_cast<int>(std::lround(kFloorLatticeM / map.cell_m()))), 1}) {
+    for (int level = 0; level < map.level_count(); ++level) {
+      for (int iy = stride / 2; iy < map.ny(); iy += stride) {
+        for (int ix = stride / 2; ix < map.nx(); ix += stride) {
+          if (map.IsFree(map.Index(level, iy, ix))) {
+            floor_points_m_.emplace_back(map.CellX(ix), map.CellY(iy), map.DeviceZ(level));
+          }
+        }
+      }
+    }
+    if (!floor_points_m_.empty()) break;
+  }
+  const size_t entries = static_cast<size_t>(2.0 * kTableReachDb / kTableStepDb) + 1;
+  for (size_t i = 0; i < entries; ++i) {
+    const double x = static_cast<double>(i) * kTableStepDb - kTableReachDb;
+    log_density_.push_back(std::log(std::max(model.DensityAroundMean(x, 0.0), 1e-300)));
   }
 }
 
@@ -57,80 +79,74 @@ std::optional<RssiCalibrator::P0InUse> RssiCalibrator::P0(int ap_index, BandFami
   return P0InUse{*band->second.p0_dbm, options_.ap_prior_sd_db};
 }
 
-const std::vector<double>& RssiCalibrator::DistanceWeights(int ap_index) {
-  auto [it, inserted] = weights_.try_emplace(ap_index);
-  if (!inserted) return it->second;
-  std::vector<double>& weights = it->second;
-  weights = FreeCellDistanceHistogram(*map_, ap_positions_m_[ap_index], kDistanceBinM);
-  double total = 0.0;
-  for (double w : weights) total += w;
-  for (double& w : weights) w /= std::max(total, 1.0);
-  return weights;
+const std::vector<double>& RssiCalibrator::FloorLossesFrom(int ap_index) {
+  auto [it, inserted] = floor_losses_db_.try_emplace(ap_index);
+  if (inserted) {
+    for (const Eigen::Vector3d& point : floor_points_m_) {
+      it->second.push_back(
+          -RssiMeanDbm(0.0, model_->params().exponent, (point - ap_positions_m_[ap_index]).norm()));
+    }
+  }
+  return it->second;
 }
 
-const RssiCalibrator::ApFloor& RssiCalibrator::FloorOf(int ap_index) {
-  auto [it, inserted] = floors_.try_emplace(ap_index);
-  if (!inserted) return it->second;
-  ApFloor& floor = it->second;
-  const std::vector<double>& ws = DistanceWeights(ap_index);
-  for (size_t b = 0; b < ws.size(); ++b) {
-    if (ws[b] <= 0.0) continue;
-    floor.loss_db.push_back(-RssiMeanDbm(0.0, model_->params().exponent,
-                                         (static_cast<double>(b) + 0.5) * kDistanceBinM));
-    floor.weight.push_back(ws[b]);
+std::vector<double> RssiCalibrator::ScanNll(std::span<const Sample> levels, double low_dbm,
+                                            double step_db, size_t count) {
+  const size_t points = floor_points_m_.size();
+  std::vector<double> nll(count, 0.0);
+  if (points == 0 || levels.empty()) return nll;
+  scratch_.assign(points * count, 0.0);
+  const long stride = std::lround(step_db / kTableStepDb);
+  const long last = static_cast<long>(log_density_.size()) - 1;
+  auto index = [&](double x_db) { return std::lround((x_db + kTableReachDb) / kTableStepDb); };
+  for (const Sample& sample : levels) {
+    const std::vector<double>& losses = FloorLossesFrom(sample.ap_index);
+    for (size_t c = 0; c < points; ++c) {
+      // At P0 = low + k step the mean is mu = P0 - loss: L - mu falls by a step.
+      const long at_low = index(sample.level_dbm + losses[c] - low_dbm);
+      double* row = &scratch_[c * count];
+      for (size_t k = 0; k < count; ++k) {
+        row[k] += log_density_[std::clamp(at_low - static_cast<long>(k) * stride, 0L, last)];
+      }
+    }
   }
-  return floor;
+  for (size_t k = 0; k < count; ++k) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (size_t c = 0; c < points; ++c) top = std::max(top, scratch_[c * count + k]);
+    double sum = 0.0;
+    for (size_t c = 0; c < points; ++c) sum += std::exp(scratch_[c * count + k] - top);
+    nll[k] = -(top + std::log(sum / static_cast<double>(points)));
+  }
+  return nll;
 }
 
 void RssiCalibrator::StartFloorLearning(BandState& band) {
   band.floor_nll.assign(kFloorGridSize, 0.0);
   band.floor_low_dbm = *band.p0_dbm - kFloorGridReachDb;
-  band.floor_window.clear();
-  band.floor_levels_of_ap.clear();
-  band.weakest_dbm = 0.0;
+  band.floor_scans.clear();
+  band.floor_levels = 0;
   band.since_floor_refit = 0;
 }
 
-void RssiCalibrator::AddToFloor(BandState& band, const Sample& sample, double sign) {
-  const ApFloor& floor = FloorOf(sample.ap_index);
-  for (size_t k = 0; k < kFloorGridSize; ++k) {
-    const double p = band.floor_low_dbm + static_cast<double>(k) * kFloorGridStepDb;
-    double density = 0.0;
-    for (size_t b = 0; b < floor.weight.size(); ++b) {
-      density +=
-          floor.weight[b] * model_->DensityAroundMean(sample.level_dbm, p - floor.loss_db[b]);
-    }
-    band.floor_nll[k] -= sign * std::log(std::max(density, 1e-300));
-  }
-  size_t& count = band.floor_levels_of_ap[sample.ap_index];
-  count = sign > 0 ? count + 1 : count - 1;
-  if (sign > 0) {
-    band.floor_window.push_back(sample);
-    band.weakest_dbm = std::min(band.weakest_dbm, sample.level_dbm);
+void RssiCalibrator::AddScanToFloor(BandState& band, std::span<const Sample> levels) {
+  FloorScan scan{ScanNll(levels, band.floor_low_dbm, kFloorGridStepDb, kFloorGridSize),
+                 levels.size()};
+  for (size_t k = 0; k < kFloorGridSize; ++k) band.floor_nll[k] += scan.nll[k];
+  band.floor_levels += scan.levels;
+  band.floor_scans.push_back(std::move(scan));
+  while (band.floor_levels > kFloorWindowLevels && band.floor_scans.size() > 1) {
+    const FloorScan& dropped = band.floor_scans.front();
+    for (size_t k = 0; k < kFloorGridSize; ++k) band.floor_nll[k] -= dropped.nll[k];
+    band.floor_levels -= dropped.levels;
+    band.floor_scans.pop_front();
   }
 }
 
-// The marginal likelihood of Initialise's floor branch over the window, censoring included, at
-// the grid's P0s; the common P0 steps towards its maximum by at most `max_step_db`.
+// The scans' joint likelihood over the window at the grid's P0s; the common P0 steps towards its
+// maximum by at most `max_step_db`.
 void RssiCalibrator::RefitFromFloor(BandState& band) {
-  const double sd = model_->params().shadow_sd_db;
-  const double w = model_->params().outlier_weight;
-  std::vector<double> total = band.floor_nll;
-  for (const auto& [ap_index, count] : band.floor_levels_of_ap) {
-    if (count == 0) continue;
-    const ApFloor& floor = FloorOf(ap_index);
-    for (size_t k = 0; k < kFloorGridSize; ++k) {
-      const double p = band.floor_low_dbm + static_cast<double>(k) * kFloorGridStepDb;
-      double heard = 0.0;
-      for (size_t b = 0; b < floor.weight.size(); ++b) {
-        heard +=
-            floor.weight[b] * ((1.0 - w) * Above(band.weakest_dbm, p - floor.loss_db[b], sd) + w);
-      }
-      total[k] += static_cast<double>(count) * std::log(std::max(heard, 1e-300));
-    }
-  }
-  const size_t best =
-      static_cast<size_t>(std::min_element(total.begin(), total.end()) - total.begin());
+  const size_t best = static_cast<size_t>(
+      std::min_element(band.floor_nll.begin(), band.floor_nll.end()) - band.floor_nll.begin());
   const double best_dbm = band.floor_low_dbm + static_cast<double>(best) * kFloorGridStepDb;
   *band.p0_dbm += std::clamp(best_dbm - *band.p0_dbm, -options_.max_step_db, options_.max_step_db);
   band.n += band.since_floor_refit;
@@ -139,14 +155,14 @@ void RssiCalibrator::RefitFromFloor(BandState& band) {
 
 void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
   size_t with_fix = 0;
-  double weakest_dbm = 0.0;
-  for (const Sample& sample : band.samples) {
-    with_fix += sample.distance_m >= 0.0;
-    weakest_dbm = std::min(weakest_dbm, sample.level_dbm);
-  }
+  for (const Sample& sample : band.samples) with_fix += sample.distance_m >= 0.0;
   const RssiModel& model = *model_;
-  const double sd = model.params().shadow_sd_db;
-  const double w = model.params().outlier_weight;
+  // The samples' scans, as runs of one scan number.
+  std::vector<std::span<const Sample>> scans;
+  for (size_t begin = 0, end = 0; begin < band.samples.size(); begin = end) {
+    while (end < band.samples.size() && band.samples[end].scan == band.samples[begin].scan) ++end;
+    scans.emplace_back(band.samples.data() + begin, end - begin);
+  }
   double p0 = 0.0;
   if (2 * with_fix >= band.samples.size()) {
     p0 = MinimizeScan(
@@ -160,47 +176,28 @@ void RssiCalibrator::Initialise(BandFamily family, BandState& band) {
         },
         kP0SearchLowDbm, kP0SearchHighDbm, 0.5);
   } else {
-    // Per AP heard: its free floor's distance bins as path losses 10 n log10 d (mu(d) = P0 minus
-    // that), with their weights, so the scan below computes no logarithm per bin and P0.
-    std::map<int, size_t> floor_of_ap;
-    std::vector<const ApFloor*> floors;
-    std::vector<size_t> floor_of_sample;
-    for (const Sample& sample : band.samples) {
-      auto [it, inserted] = floor_of_ap.try_emplace(sample.ap_index, floors.size());
-      if (inserted) floors.push_back(&FloorOf(sample.ap_index));
-      floor_of_sample.push_back(it->second);
-    }
-    std::vector<double> heard(floors.size());  // per AP: P(level >= weakest)
-    p0 = MinimizeScan(
-        [&](double p) {
-          for (size_t a = 0; a < floors.size(); ++a) {
-            heard[a] = 0.0;
-            for (size_t b = 0; b < floors[a]->weight.size(); ++b) {
-              heard[a] += floors[a]->weight[b] *
-                          ((1.0 - w) * Above(weakest_dbm, p - floors[a]->loss_db[b], sd) + w);
-            }
-          }
-          double total = 0.0;
-          for (size_t i = 0; i < band.samples.size(); ++i) {
-            const ApFloor& floor = *floors[floor_of_sample[i]];
-            double density = 0.0;
-            for (size_t b = 0; b < floor.weight.size(); ++b) {
-              density += floor.weight[b] *
-                         model.DensityAroundMean(band.samples[i].level_dbm, p - floor.loss_db[b]);
-            }
-            total -= std::log(std::max(density, 1e-300)) -
-                     std::log(std::max(heard[floor_of_sample[i]], 1e-300));
-          }
-          return total;
-        },
-        kP0SearchLowDbm, kP0SearchHighDbm, 0.5);
+    // A 0.5 dB grid over the whole search range, then a 0.05 dB one around its best.
+    auto best_on_grid = [&](double low_dbm, double step_db, size_t count) {
+      std::vector<double> total(count, 0.0);
+      for (std::span<const Sample> scan : scans) {
+        const std::vector<double> nll = ScanNll(scan, low_dbm, step_db, count);
+        for (size_t k = 0; k < count; ++k) total[k] += nll[k];
+      }
+      const size_t best =
+          static_cast<size_t>(std::min_element(total.begin(), total.end()) - total.begin());
+      return low_dbm + static_cast<double>(best) * step_db;
+    };
+    const double coarse =
+        best_on_grid(kP0SearchLowDbm, kInitStepDb,
+                     static_cast<size_t>((kP0SearchHighDbm - kP0SearchLowDbm) / kInitStepDb) + 1);
+    p0 = best_on_grid(coarse - kInitStepDb, kInitFineStepDb,
+                      static_cast<size_t>(2.0 * kInitStepDb / kInitFineStepDb) + 1);
   }
   band.p0_dbm = p0;
   band.n = band.samples.size();
   if (2 * with_fix < band.samples.size()) {
     StartFloorLearning(band);
-    band.weakest_dbm = weakest_dbm;
-    for (const Sample& sample : band.samples) AddToFloor(band, sample, 1.0);
+    for (std::span<const Sample> scan : scans) AddScanToFloor(band, scan);
   }
   // The APs' own learning starts from the common P0 with the samples that have distances.
   for (const Sample& sample : band.samples) {
@@ -243,28 +240,23 @@ void RssiCalibrator::Observe(double t_s, const std::vector<RssiLevel>& levels,
   if (!options_.enabled) return;
   const bool confident = prior && prior->accuracy_m <= options_.max_fix_accuracy_m &&
                          t_s - prior->t_s <= options_.max_fix_age_s;
+  const size_t scan = scans_++;
+  std::map<BandFamily, std::vector<Sample>> floor_levels;  // this scan's, without a confident fix
   for (const RssiLevel& level : levels) {
     double distance_m = -1.0;
     if (confident) {
       const Eigen::Vector3d device(prior->position_m.x(), prior->position_m.y(), prior->z_m);
       distance_m = (ap_positions_m_[level.ap_index] - device).norm();
     }
-    const Sample sample{level.ap_index, level.level_dbm, distance_m};
+    const Sample sample{level.ap_index, level.level_dbm, distance_m, scan};
     BandState& band = bands_[level.family];
     if (!band.p0_dbm) {
       band.samples.push_back(sample);
-      if (band.samples.size() >= options_.init_samples) Initialise(level.family, band);
       continue;
     }
     if (!confident) {
-      if (band.floor_nll.empty()) continue;  // initialised from fixes: they teach it
-      AddToFloor(band, sample, 1.0);
-      while (band.floor_window.size() > kFloorWindowLevels) {
-        const Sample dropped = band.floor_window.front();
-        band.floor_window.pop_front();
-        AddToFloor(band, dropped, -1.0);
-      }
-      if (++band.since_floor_refit >= options_.init_samples) RefitFromFloor(band);
+      // Initialised from fixes, the band learns from fixes only.
+      if (!band.floor_nll.empty()) floor_levels[level.family].push_back(sample);
       continue;
     }
     ApState& state = aps_[{level.ap_index, level.family}];
@@ -274,6 +266,16 @@ void RssiCalibrator::Observe(double t_s, const std::vector<RssiLevel>& levels,
     state.samples.push_back(sample);
     while (state.samples.size() > options_.window) state.samples.pop_front();
     if (++state.since_refit >= options_.refit_every) Refit(state, *band.p0_dbm);
+  }
+  // A band is fitted, and learns from the floor, a whole scan at a time.
+  for (auto& [family, band] : bands_) {
+    if (!band.p0_dbm && band.samples.size() >= options_.init_samples) Initialise(family, band);
+  }
+  for (const auto& [family, scan_levels] : floor_levels) {
+    BandState& band = bands_[family];
+    AddScanToFloor(band, scan_levels);
+    band.since_floor_refit += scan_levels.size();
+    if (band.since_floor_refit >= options_.init_samples) RefitFromFloor(band);
   }
 }
 

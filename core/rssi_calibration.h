@@ -7,14 +7,18 @@
 //  1. Per band family, one common P0 for all APs: the first `init_samples` levels heard are
 //     collected. If half of them came while the filter had confident fixes (FTM), P0 is the
 //     maximum-likelihood one given those fixes; otherwise (RSSI only, or FTM not settled) it is the
-//     maximum of the marginal likelihood with the device anywhere on the free floor,
-//       p(L | P0) = sum_d w_a(d) p(L | d, P0) / sum_d w_a(d) P(L >= L_min | d, P0),
-//     w_a the distribution of distances from the free cells to AP a and L_min the weakest level
-//     heard (scans do not report what they cannot hear: the denominator is that censoring). Until
-//     then the band's levels are not used (the prior P0 can be 20 dB off). A P0 so found (or
-//     restored) goes on learning from the same marginal likelihood over the last 3000 levels
-//     that come without a confident fix, every `init_samples` of them, by at most `max_step_db`:
-//     the first levels' place no longer decides, and the filter's own fixes never teach it.
+//     maximum of the marginal likelihood of each scan's levels L_1..L_m, heard together from one
+//     place x anywhere on the free floor F (points about 4 m apart),
+//       p(L_1..L_m | P0) = 1/|F| sum_{x in F} prod_i p(L_i | d_i(x), P0).
+//     Taking a scan's levels jointly makes their geometry count: a walk that keeps to one part of
+//     the floor hears its APs as a device there would, where levels taken one by one, each
+//     anywhere, read that part's levels as the band's. Scans do not report what they cannot hear,
+//     but the weakest level heard is no censoring threshold: APs fade out over several dB, and
+//     censoring at the weakest level made the fit worse (BENCHMARKS.md). Until then the band's
+//     levels are not used (the prior P0 can be 20 dB off). A P0 so found (or restored) goes on
+//     learning from the same likelihood over the last scans (3000 levels) that come without a
+//     confident fix, every `init_samples` levels, by at most `max_step_db`: the first levels'
+//     place no longer decides, and the filter's own fixes never teach it.
 //  2. Per (AP, band family), EM with the filter's estimate as the truth: levels that arrive
 //     while the previous fix is confident (at most `max_fix_accuracy_m`) become (level, distance)
 //     samples; every `refit_every` samples the AP's P0 moves towards the maximum a posteriori P0
@@ -29,6 +33,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "core/band.h"
@@ -95,29 +100,32 @@ class RssiCalibrator {
     int ap_index;
     double level_dbm;
     double distance_m;  // from the prior fix; negative when unknown
+    size_t scan;        // the Observe call it came with: one scan, one place
+  };
+  struct FloorScan {
+    std::vector<double> nll;  // -log p(the scan's levels | P0) at the band's grid of P0s
+    size_t levels = 0;
   };
   struct BandState {
     std::vector<Sample> samples;  // until initialised
     std::optional<double> p0_dbm;
     size_t n = 0;
-    // Without confident fixes the common P0 goes on learning from the floor mixture: the last
-    // kFloorWindowLevels levels, their summed -log density per P0 of a fixed grid (updated as
-    // levels come and go, so a refit costs no pass over the window), how many each AP has, and
-    // the weakest level heard (the censoring threshold).
-    std::deque<Sample> floor_window;
+    // Without confident fixes the common P0 goes on learning from the floor: the last scans'
+    // -log likelihoods per P0 of a fixed grid, about kFloorWindowLevels levels, and their sum (so
+    // a refit costs no pass over the window).
+    std::deque<FloorScan> floor_scans;
     std::vector<double> floor_nll;  // empty: it learns from fixes, not from the floor
     double floor_low_dbm = 0.0;     // the grid's first P0
-    std::map<int, size_t> floor_levels_of_ap;
-    double weakest_dbm = 0.0;
+    size_t floor_levels = 0;
     size_t since_floor_refit = 0;
   };
-  // A level's marginal density over the free floor of its AP, per P0 of the grid.
-  struct ApFloor {
-    std::vector<double> loss_db, weight;  // per distance bin with free cells: 10 n log10 d
-  };
-  const ApFloor& FloorOf(int ap_index);
+  // -log p(levels | P0) at P0 = low_dbm + k step_db, k < count, up to a constant: the levels
+  // heard together from one place anywhere on the free floor.
+  std::vector<double> ScanNll(std::span<const Sample> levels, double low_dbm, double step_db,
+                              size_t count);
+  const std::vector<double>& FloorLossesFrom(int ap_index);  // 10 n log10 d to each floor point
   void StartFloorLearning(BandState& band);
-  void AddToFloor(BandState& band, const Sample& sample, double sign);
+  void AddScanToFloor(BandState& band, std::span<const Sample> levels);
   void RefitFromFloor(BandState& band);
   struct ApState {
     LearnedP0 learned;
@@ -126,16 +134,17 @@ class RssiCalibrator {
   };
   void Initialise(BandFamily family, BandState& band);
   void Refit(ApState& state, double band_p0_dbm);
-  const std::vector<double>& DistanceWeights(int ap_index);  // per 1 m bin, free cells
 
   const RssiModel* model_;
-  const GridMap* map_;
   RssiCalibrationOptions options_;
   std::vector<Eigen::Vector3d> ap_positions_m_;  // absolute
   std::map<BandFamily, BandState> bands_;
   std::map<std::pair<int, BandFamily>, ApState> aps_;
-  std::map<int, std::vector<double>> weights_;
-  std::map<int, ApFloor> floors_;
+  size_t scans_ = 0;
+  std::vector<Eigen::Vector3d> floor_points_m_;  // the free floor, about 4 m apart
+  std::map<int, std::vector<double>> floor_losses_db_;
+  std::vector<double> log_density_;  // log p(L | mu) as a function of L - mu
+  std::vector<double> scratch_;      // per floor point and P0
 };
 
 }  // namespace rttloc::core

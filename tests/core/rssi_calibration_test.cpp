@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/sim/rng.h"
 #include "tests/core/test_sites.h"
@@ -198,56 +200,82 @@ TEST_F(RssiCalibrationTest, WithoutFixesTheFloorMixtureFindsTheBandsLevel) {
   EXPECT_EQ(calibrator.P0(3, BandFamily::k5g)->p0_dbm, learned[0].p0_dbm);
 }
 
-// Without fixes the band's P0 maximises the levels' likelihood with the device anywhere on the
-// free floor, each level conditioned on being heard at all (at least the weakest level): the
-// calibrator's P0 is that maximum, found here by brute force from the same 100 levels.
-TEST_F(RssiCalibrationTest, TheFloorMixtureP0IsTheMaximumOfItsLikelihood) {
-  const RssiCalibrationOptions options;
-  RssiCalibrator calibrator(site_, map_, model_, options);
+// A floor smaller than the 4 m lattice (a kiosk's room) is taken whole, cell by cell.
+TEST(RssiCalibrationTinyFloorTest, AFloorSmallerThanTheLatticeStillFindsTheBandsLevel) {
+  Site site = testing::OpenSite(1.5, 1.5);
+  site.aps.push_back(MakeAp("ap", 0.75, 0.75, 2.5, {"a0:00:00:00:00:01"}));
+  const GridMap map = *GridMap::Build(site, GridOptions{});
+  const RssiModelParams params;
+  const RssiModel model(params);
+  RssiCalibrator calibrator(site, map, model, RssiCalibrationOptions{});
+  Rng rng(2);
+  for (int scan = 0; scan < 120; ++scan) {
+    const Eigen::Vector3d device(rng.Uniform(0.0, 1.5), rng.Uniform(0.0, 1.5), 1.2);
+    const double d = (site.aps[0].position - device).norm();
+    const double level = RssiMeanDbm(-30.0, params.exponent, d) + rng.Normal(0.0, 6.0);
+    calibrator.Observe(3.0 * scan, {{0, BandFamily::k5g, level}}, std::nullopt);
+  }
+  ASSERT_TRUE(calibrator.P0(0, BandFamily::k5g).has_value());
+  EXPECT_NEAR(calibrator.P0(0, BandFamily::k5g)->p0_dbm, -30.0, 1.5);
+}
+
+// A walk that stays in one corner hears its near AP louder and the far ones quieter than the
+// whole floor would. Levels heard together come from one place, so the fit takes each scan's
+// levels jointly, with that place anywhere on the floor; taken one by one, each with a place of
+// its own, a corner's levels read as a quieter band (2.1 dB low here).
+TEST_F(RssiCalibrationTest, AWalkInOneCornerStillFindsTheBandsLevel) {
+  RssiCalibrator calibrator(site_, map_, model_, RssiCalibrationOptions{});
+  Rng rng(9);
+  double t = 0.0;
+  for (int scan = 0; scan < 240; ++scan, t += 3.0) {
+    const Eigen::Vector2d p(rng.Uniform(0.5, 15.0), rng.Uniform(0.5, 12.0));
+    calibrator.Observe(t, Scan(p, rng), std::nullopt);
+  }
+  EXPECT_NEAR(calibrator.P0(5, BandFamily::k5g)->p0_dbm, MeanTrueP0(), 1.0);
+}
+
+// Without fixes the band's P0 maximises the scans' likelihood, each scan's levels heard together
+// from one place anywhere on the free floor. The calibrator takes the floor about 4 m apart; its
+// P0 is within 0.2 dB of the maximum found here by brute force on a 1 m floor from the same scans.
+TEST_F(RssiCalibrationTest, TheFloorP0IsTheMaximumOfTheScansLikelihood) {
+  RssiCalibrator calibrator(site_, map_, model_, RssiCalibrationOptions{});
   Rng rng(5);
-  std::vector<RssiLevel> fed;
+  std::vector<std::vector<RssiLevel>> scans;
   for (double t = 0.0; !calibrator.P0(0, BandFamily::k5g); t += 3.0) {
-    const std::vector<RssiLevel> scan = Scan(RandomPoint(rng), rng);
-    calibrator.Observe(t, scan, std::nullopt);
-    fed.insert(fed.end(), scan.begin(), scan.end());
+    scans.push_back(Scan(RandomPoint(rng), rng));
+    calibrator.Observe(t, scans.back(), std::nullopt);
   }
-  fed.resize(options.init_samples);  // the rest of the last scan came after the fit
-  double weakest = 0.0;
-  for (const RssiLevel& level : fed) weakest = std::min(weakest, level.level_dbm);
-  std::vector<std::vector<double>> weights;
-  for (int ap = 0; ap < static_cast<int>(site_.aps.size()); ++ap) {
-    weights.push_back(FreeCellDistanceHistogram(map_, ApPosition(ap), 1.0));
-    double total = 0.0;
-    for (double w : weights.back()) total += w;
-    for (double& w : weights.back()) w /= total;
+  std::vector<Eigen::Vector3d> floor;
+  for (int iy = 0; iy < map_.ny(); iy += 2) {
+    for (int ix = 0; ix < map_.nx(); ix += 2) {
+      if (map_.IsFree(map_.Index(0, iy, ix)))
+        floor.emplace_back(map_.CellX(ix), map_.CellY(iy), map_.DeviceZ(0));
+    }
   }
-  const RssiModelParams& params = model_.params();
   auto nll = [&](double p0) {
     double total = 0.0;
-    for (const RssiLevel& level : fed) {
-      double density = 0.0, heard = 0.0;
-      const std::vector<double>& ws = weights[level.ap_index];
-      for (size_t b = 0; b < ws.size(); ++b) {
-        const double d = static_cast<double>(b) + 0.5;
-        density += ws[b] * model_.Density(level.level_dbm, d, p0);
-        const double mean = RssiMeanDbm(p0, params.exponent, d);
-        heard += ws[b] * ((1.0 - params.outlier_weight) * 0.5 *
-                              std::erfc((weakest - mean) / (params.shadow_sd_db * std::sqrt(2.0))) +
-                          params.outlier_weight);
+    for (const std::vector<RssiLevel>& scan : scans) {
+      std::vector<double> log_joint(floor.size(), 0.0);
+      for (size_t c = 0; c < floor.size(); ++c) {
+        for (const RssiLevel& level : scan) {
+          const double d = (ApPosition(level.ap_index) - floor[c]).norm();
+          log_joint[c] += std::log(model_.Density(level.level_dbm, d, p0));
+        }
       }
-      total -= std::log(density) - std::log(heard);
+      const double top = *std::max_element(log_joint.begin(), log_joint.end());
+      double sum = 0.0;
+      for (double l : log_joint) sum += std::exp(l - top);
+      total -= top + std::log(sum / static_cast<double>(floor.size()));
     }
     return total;
   };
-  double best = -90.0, best_nll = nll(best);
-  for (double p0 = -90.0; p0 <= 10.0; p0 += 0.1) {
+  const double found = calibrator.P0(0, BandFamily::k5g)->p0_dbm;
+  double best = found, best_nll = nll(found);
+  for (double p0 = found - 2.0; p0 <= found + 2.0; p0 += 0.05) {
     if (const double value = nll(p0); value < best_nll) best = p0, best_nll = value;
   }
-  const double coarse = best;
-  for (double p0 = coarse - 0.1; p0 <= coarse + 0.1; p0 += 0.002) {
-    if (const double value = nll(p0); value < best_nll) best = p0, best_nll = value;
-  }
-  EXPECT_NEAR(calibrator.P0(0, BandFamily::k5g)->p0_dbm, best, 0.01);
+  EXPECT_NEAR(found, best, 0.2);
+  EXPECT_NEAR(found, MeanTrueP0(), 2.5);
 }
 
 TEST_F(RssiCalibrationTest, WrongFixesMoveAnApsP0OnlyAsFarAsItsBound) {
