@@ -225,9 +225,9 @@ int Run(const EvaluateArgs& args) {
     }
     item["offsets"] = offsets;
     nlohmann::json p0s = nlohmann::json::array();
-    for (const core::LearnedP0& p0 : (*session)->pipeline().RssiP0s()) {
-      p0s.push_back({{"ap", p0.ap_index < 0 ? std::string("*")
-                                            : (*session)->pipeline().site().aps[p0.ap_index].id},
+    const core::Pipeline& pipeline = (*session)->pipeline();
+    for (const core::StoredP0& p0 : core::StoreP0s(pipeline.site(), pipeline.RssiP0s())) {
+      p0s.push_back({{"ap", p0.ap},
                      {"band", std::string(core::BandFamilyName(p0.family))},
                      {"p0_dbm", p0.p0_dbm},
                      {"sd_db", p0.sd_db},

@@ -68,6 +68,17 @@ with tempfile.TemporaryDirectory() as work:
           waits["ftm"] == "yes" and waits["fixes"] == 0,
           f"Ftm=auto positions a recording without ranges from its scans ({auto['fixes']} fixes, "
           f"median {auto['error_m']['median']}), Ftm=yes does not ({waits['fixes']})")
+    # Per replay, the RSSI P0s in use at its end: the band families' common ones ("*") are fitted
+    # from the floor within the first scans, near the simulated APs' level at 1 m, and name the
+    # site's APs otherwise.
+    site_ids = {ap["id"] for ap in json.load(open(site))["aps"]}
+    p0s = auto["replays"][0]["rssi_p0"]
+    common = {p0["band"]: p0 for p0 in p0s if p0["ap"] == "*"}
+    check(set(common) == {"2.4GHz", "5GHz"} and
+          all(-35 < p0["p0_dbm"] < -10 and p0["n"] >= 100 for p0 in common.values()) and
+          all(p0["ap"] == "*" or p0["ap"] in site_ids for p0 in p0s),
+          "evaluate --json gives each replay's RSSI P0s: " +
+          str([(p0["ap"], p0["band"], round(p0["p0_dbm"], 1)) for p0 in p0s][:4]))
     table = run("evaluate", "--site", site, "--replay", replay, replay).stdout
     check(table.count("boxstore-1.replay.jsonl") == 2 and "all" in table,
           "evaluate prints a table row per replay and a total")
