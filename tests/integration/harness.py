@@ -262,6 +262,15 @@ class Daemon:
         with open(self.log_path) as f:
             return f.read()
 
+    def wait_for_log(self, text, timeout, what):
+        """Waits for `text` in the log; fails naming `what`, with the log, when it has not come
+        within `timeout` s or the daemon has exited."""
+        deadline = time.monotonic() + timeout
+        while text not in self.read_log():
+            if time.monotonic() > deadline or self.proc.poll() is not None:
+                raise AssertionError(f"{what}: {self.read_log()}")
+            time.sleep(0.2)
+
     def stop(self, sig=signal.SIGTERM):
         code = stop(self.proc, sig)
         self.log.close()

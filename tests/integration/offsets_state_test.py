@@ -178,11 +178,7 @@ class OffsetsStateTest(unittest.TestCase):
 
         # A reload (SIGHUP) saves what changed and reads the file back: nothing learned is lost.
         restarted.proc.send_signal(signal.SIGHUP)
-        deadline = time.monotonic() + 20
-        while restarted.read_log().count("reloaded:") < 1:
-            if time.monotonic() > deadline:
-                self.fail("no reload: " + restarted.read_log())
-            time.sleep(0.1)
+        restarted.wait_for_log("reloaded:", 20, "no reload")
         self.assertGreaterEqual(restarted.read_log().count("learned offsets from"), 2)
         rows = {key(r): r for r in offsets(self.bus)}
         for k in saved:
@@ -359,11 +355,7 @@ class OffsetsStateTest(unittest.TestCase):
         message = ("no FTM range usable in the last 1 s or since the start ([Rssi] "
                    "AnsweredWithinSec: no AP answers, or its offset is still being learned): "
                    "positioning from scan levels alone")
-        deadline = time.monotonic() + 60
-        while message not in daemon.read_log():
-            if time.monotonic() > deadline or daemon.proc.poll() is not None:
-                self.fail("no fix from scan levels: " + daemon.read_log())
-            time.sleep(0.5)
+        daemon.wait_for_log(message, 60, "no fix from scan levels")
         position = harness.ctl(self.bus, "position", "--json")
         self.assertEqual(position.returncode, 0, position.stderr)
         self.assertGreaterEqual(json.loads(position.stdout)["UsedAps"], 3, position.stdout)
@@ -372,10 +364,7 @@ class OffsetsStateTest(unittest.TestCase):
         self.assertNotIn("Ranging:  none", harness.ctl(self.bus, "status").stdout)
         # A minute of the recording's clock later (3 s at --speed 20), a round's answered burst.
         again = "FTM ranges are usable again: positioning from them"
-        while again not in daemon.read_log():
-            if time.monotonic() > deadline or daemon.proc.poll() is not None:
-                self.fail("ranges never usable again: " + daemon.read_log())
-            time.sleep(0.2)
+        daemon.wait_for_log(again, 60, "ranges never usable again")
         time.sleep(1.5)  # some 30 s of rounds more, each with its answered burst
         log = daemon.read_log()
         self.assertEqual(log.count(message), 1, log)
@@ -496,11 +485,7 @@ class OffsetsStateTest(unittest.TestCase):
                                     env={"STATE_DIRECTORY": self.state_dir})
             swapped = (f"the Wi-Fi device changed from '{first}' to '{second}': what was learned "
                        "is kept for the former")
-            deadline = time.monotonic() + 30
-            while swapped not in daemon.read_log():
-                if time.monotonic() > deadline or daemon.proc.poll() is not None:
-                    self.fail("no device change: " + daemon.read_log())
-                time.sleep(0.2)
+            daemon.wait_for_log(swapped, 30, "no device change")
             log = daemon.read_log()
             self.assertIn(f"restored 1 learned offsets from {self.state_file} (Wi-Fi device "
                           f"'{first}')", log)
