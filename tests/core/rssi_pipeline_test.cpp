@@ -27,6 +27,14 @@ Site NineAps() {
   return site;
 }
 
+// NineAps with its one-sided offset known (aa:00:00, 5 GHz low), for tests that range too.
+Site NineApsWithOffset() {
+  Site site = NineAps();
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  return site;
+}
+
 // RSSI only, the prior P0 (5 GHz) used as it is and taken as exact.
 PipelineOptions RssiOnly() {
   PipelineOptions options;
@@ -154,9 +162,7 @@ TEST(RssiPipelineTest, AutoGivesARadioWithoutRangesFixesFromItsScans) {
 // Levels are tempered by [Rssi] AloneEvidenceExponent when they are all there is, and as one-sided
 // ranges are ([Model] EvidenceExponent) beside usable ranges.
 TEST(RssiPipelineTest, LevelsAloneHaveTheirOwnExponent) {
-  Site site = NineAps();
-  site.offsets.push_back(
-      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  const Site site = NineApsWithOffset();
   const Eigen::Vector3d device(8.0, 20.0, 1.2);
   auto accuracy_m = [&](FtmUse ftm, double alone_exponent) {
     PipelineOptions options = RssiOnly();
@@ -186,9 +192,7 @@ TEST(RssiPipelineTest, LevelsAloneHaveTheirOwnExponent) {
 // Ranging, but no range usable for [Rssi] AnsweredWithinSec (no AP answers): the levels are all the
 // evidence, and are taken as they are without FTM (exponent, radius).
 TEST(RssiPipelineTest, WhenNothingAnswersTheLevelsAreAlone) {
-  Site site = NineAps();
-  site.offsets.push_back(
-      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  const Site site = NineApsWithOffset();
   PipelineOptions options = RssiOnly();
   options.ftm = FtmUse::kYes;
   auto pipeline = Pipeline::Create(site, options);
@@ -267,11 +271,7 @@ TEST(RssiPipelineTest, WithFtmScansWaitForTheNextEpoch) {
 // whose offset is still unknown (its key initialising) is not usable, so the level goes in.
 TEST(RssiPipelineTest, AnAnswerWithoutAnOffsetDoesNotKeepTheLevelOut) {
   for (const bool offset_known : {false, true}) {
-    Site site = NineAps();
-    if (offset_known) {
-      site.offsets.push_back(
-          {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
-    }
+    const Site site = offset_known ? NineApsWithOffset() : NineAps();
     PipelineOptions options = RssiOnly();
     options.ftm = FtmUse::kYes;
     options.rssi.use = RssiUse::kUnanswered;
@@ -290,9 +290,7 @@ TEST(RssiPipelineTest, AnAnswerWithoutAnOffsetDoesNotKeepTheLevelOut) {
 
 // Under `all`, an AP whose range and level both went in is listed once in the fix's `used`.
 TEST(RssiPipelineTest, UnderAllAnApWithARangeAndALevelIsUsedOnce) {
-  Site site = NineAps();
-  site.offsets.push_back(
-      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  const Site site = NineApsWithOffset();
   PipelineOptions options = RssiOnly();
   options.ftm = FtmUse::kYes;
   options.rssi.use = RssiUse::kAll;
