@@ -237,6 +237,10 @@ class Bus:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
+# rttlocd's last start-up line: "rttlocd VERSION: sim backend, site '...', ..." (daemon.cpp).
+STARTED_LINE = " backend, site '"
+
+
 class Daemon:
     """rttlocd on `bus` with `args`; its stderr goes to a log file."""
 
@@ -254,6 +258,10 @@ class Daemon:
         self.proc = spawn([RTTLOCD, "--bus", bus_arg or bus.address] + args, stdout=self.log,
                           stderr=subprocess.STDOUT, env=full_env)
         if wait:
+            # Not the bus name alone: just after a daemon exits, the bus may still list it as the
+            # owner, and the name is taken before start-up's last lines (restored offsets) are
+            # written. The start-up line comes after both.
+            self.wait_for_log(STARTED_LINE, 20, "rttlocd did not finish starting")
             bus.wait_for_owner(True, daemon=self)
 
     def read_log(self):
@@ -267,9 +275,12 @@ class Daemon:
         within `timeout` s or the daemon has exited."""
         deadline = time.monotonic() + timeout
         while text not in self.read_log():
-            if time.monotonic() > deadline or self.proc.poll() is not None:
-                raise AssertionError(f"{what}: {self.read_log()}")
-            time.sleep(0.2)
+            if self.proc.poll() is not None:
+                raise AssertionError(f"{what}: rttlocd exited ({self.proc.returncode}): "
+                                     f"{self.read_log()}")
+            if time.monotonic() > deadline:
+                raise AssertionError(f"{what}: not within {timeout} s: {self.read_log()}")
+            time.sleep(0.05)
 
     def stop(self, sig=signal.SIGTERM):
         code = stop(self.proc, sig)
