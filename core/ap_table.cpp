@@ -102,10 +102,7 @@ void ApTable::OnResult(const RangeResult& result, double t_s, std::optional<doub
     record->last_range_m = result.dist_m;
     record->offset_m = offset_m;
     if (offset_m) record->last_corrected_m = result.dist_m - *offset_m;
-    record->consecutive_misses = 0;
     if (result.mode == RangingMode::kTwoSided) record->two_sided_answered = true;
-  } else {
-    ++record->consecutive_misses;
   }
 }
 

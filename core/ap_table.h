@@ -40,7 +40,6 @@ struct ApRecord {
   double last_range_m = 0.0;        // raw
   double last_corrected_m = 0.0;    // offset subtracted
   std::optional<double> offset_m;   // the offset last applied
-  int consecutive_misses = 0;       // no_response or failed in a row
 
   // Seen in a scan or heard while ranging (Horn 2022 sec. 9, "time last seen").
   std::optional<double> LastSeen() const;

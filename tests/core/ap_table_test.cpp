@@ -61,7 +61,6 @@ TEST(ApTableTest, ResultsUpdateRangesStatesAndMisses) {
   result.status = RangeStatus::kNoResponse;
   table.OnResult(result, 8.0, 2600.0);
   table.OnResult(result, 9.0, 2600.0);
-  EXPECT_EQ(record->consecutive_misses, 2);
   EXPECT_EQ(record->State(9.0, 10.0), ApState::kNotResponding);
   EXPECT_EQ(record->State(30.0, 10.0), ApState::kCandidate);
   EXPECT_DOUBLE_EQ(*record->LastSeen(), 7.0);  // silence is not being seen
