@@ -120,6 +120,23 @@ void AddIfChanged(std::set<std::string>& changed, const char* name, const T& bef
   if (!(before == after)) changed.insert(name);
 }
 
+// Replies to `call` with an array of `element` structs, one per item, each appended by
+// `append(reply, item)`.
+template <typename T, typename Append>
+int ReplyWithArray(sd_bus_message* call, const char* element, const std::vector<T>& items,
+                   Append append) {
+  sd_bus_message* reply = nullptr;
+  int r = sd_bus_message_new_method_return(call, &reply);
+  if (r < 0) return r;
+  SdBusMessagePtr owned(reply);
+  if ((r = sd_bus_message_open_container(reply, 'a', element)) < 0) return r;
+  for (const T& item : items) {
+    if ((r = append(reply, item)) < 0) return r;
+  }
+  if ((r = sd_bus_message_close_container(reply)) < 0) return r;
+  return sd_bus_send(nullptr, reply, nullptr);
+}
+
 }  // namespace
 
 // Everything sd-bus calls back into; a friend in all but name.
@@ -296,20 +313,12 @@ struct LocatorService::Access {
         return sd_bus_error_set(error, kErrorNotSupported, "no offsets");
       Result<std::vector<OffsetInfo>> offsets = s.handlers_.get_offsets();
       if (!offsets) return SetBusError(error, offsets.error());
-      sd_bus_message* reply = nullptr;
-      int r = sd_bus_message_new_method_return(m, &reply);
-      if (r < 0) return r;
-      SdBusMessagePtr owned(reply);
-      if ((r = sd_bus_message_open_container(reply, 'a', "(sssddtsb)")) < 0) return r;
-      for (const OffsetInfo& o : *offsets) {
-        if ((r = sd_bus_message_append(reply, "(sssddtsb)", o.oui.c_str(), o.band.c_str(),
-                                       o.mode.c_str(), o.offset_m, o.sd_m, o.n, o.source.c_str(),
-                                       static_cast<int>(o.mismatch))) < 0) {
-          return r;
-        }
-      }
-      if ((r = sd_bus_message_close_container(reply)) < 0) return r;
-      return sd_bus_send(nullptr, reply, nullptr);
+      return ReplyWithArray(
+          m, "(sssddtsb)", *offsets, [](sd_bus_message* reply, const OffsetInfo& o) {
+            return sd_bus_message_append(reply, "(sssddtsb)", o.oui.c_str(), o.band.c_str(),
+                                         o.mode.c_str(), o.offset_m, o.sd_m, o.n, o.source.c_str(),
+                                         static_cast<int>(o.mismatch));
+          });
     });
   }
 
@@ -320,19 +329,11 @@ struct LocatorService::Access {
         return sd_bus_error_set(error, kErrorNotSupported, "no RSSI model");
       Result<std::vector<RssiLevelInfo>> levels = s.handlers_.get_rssi_levels();
       if (!levels) return SetBusError(error, levels.error());
-      sd_bus_message* reply = nullptr;
-      int r = sd_bus_message_new_method_return(m, &reply);
-      if (r < 0) return r;
-      SdBusMessagePtr owned(reply);
-      if ((r = sd_bus_message_open_container(reply, 'a', "(ssddt)")) < 0) return r;
-      for (const RssiLevelInfo& level : *levels) {
-        if ((r = sd_bus_message_append(reply, "(ssddt)", level.ap.c_str(), level.band.c_str(),
-                                       level.p0_dbm, level.sd_db, level.n)) < 0) {
-          return r;
-        }
-      }
-      if ((r = sd_bus_message_close_container(reply)) < 0) return r;
-      return sd_bus_send(nullptr, reply, nullptr);
+      return ReplyWithArray(
+          m, "(ssddt)", *levels, [](sd_bus_message* reply, const RssiLevelInfo& level) {
+            return sd_bus_message_append(reply, "(ssddt)", level.ap.c_str(), level.band.c_str(),
+                                         level.p0_dbm, level.sd_db, level.n);
+          });
     });
   }
 
