@@ -170,7 +170,7 @@ TEST_F(RssiCalibrationTest, OutlierLevelsDoNotDragTheFit) {
   }
 }
 
-TEST_F(RssiCalibrationTest, WithoutFixesTheFloorMixtureFindsTheBandsLevel) {
+TEST_F(RssiCalibrationTest, WithoutFixesTheFloorFindsTheBandsLevel) {
   RssiCalibrator calibrator(site_, map_, model_, RssiCalibrationOptions{});
   Rng rng(3);
   double t = 0.0;
@@ -180,7 +180,7 @@ TEST_F(RssiCalibrationTest, WithoutFixesTheFloorMixtureFindsTheBandsLevel) {
   const auto p0 = calibrator.P0(5, BandFamily::k5g);
   ASSERT_TRUE(p0.has_value());
   EXPECT_NEAR(p0->p0_dbm, MeanTrueP0(), 2.5);
-  // Without confident fixes the band's P0 goes on learning from the floor mixture alone, never
+  // Without confident fixes the band's P0 goes on learning from the floor's scans alone, never
   // from the filter's own fixes (RSSI alone cannot run away with itself), in bounded steps, and
   // more levels bring it nearer. The APs' own P0s are not learned.
   double previous = p0->p0_dbm;
