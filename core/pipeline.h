@@ -137,6 +137,9 @@ class Pipeline {
   void ForgetLearned();
   // Restored offsets that their first ranges contradicted since the last call (to be logged).
   std::vector<StaleOffset> TakeStaleOffsets() { return calibrator_.TakeStaleOffsets(); }
+  // Every change of a learned offset since the last call: first estimates (to be logged) and
+  // refits (to be traced).
+  std::vector<OffsetChange> TakeOffsetChanges() { return calibrator_.TakeChanges(); }
   // The RSSI model's learned P0s (core/rssi_calibration.h).
   std::vector<LearnedP0> RssiP0s() const { return rssi_calibrator_.Learned(); }
   // Takes P0s learned by an earlier run with the same Wi-Fi device.

@@ -214,12 +214,23 @@ void SelfCalibrator::Initialise(KeyState& state) {
       EstimateInitial(state.learned.key.mode, state.samples);
   if (!estimate) return;
   Adopt(state, *estimate, state.samples.size());
+  NoteChange(state, true, estimate->from_fixes);
   state.usable = true;
   // Learning starts afresh: the samples kept are those with a distance.
   std::erase_if(state.samples, [](const Sample& sample) { return sample.distance_m < 0.0; });
 }
 
-void SelfCalibrator::Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) const {
+void SelfCalibrator::NoteChange(const KeyState& state, bool first, bool from_fixes) {
+  constexpr size_t kMostChangesKept = 65536;
+  if (changes_.size() >= kMostChangesKept) {
+    changes_.erase(changes_.begin(), changes_.begin() + kMostChangesKept / 2);
+  }
+  changes_.push_back({now_s_, state.learned, first, from_fixes, Prior(state.learned.key)});
+}
+
+std::vector<OffsetChange> SelfCalibrator::TakeChanges() { return std::exchange(changes_, {}); }
+
+void SelfCalibrator::Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) {
   state.learned.offset_m = estimate.offset_m;
   state.learned.sd_m = estimate.sd_m;
   state.learned.n = ranges;
@@ -251,6 +262,7 @@ void SelfCalibrator::CheckFirstRanges(KeyState& state) {
                             state.from_site, kept});
   if (kept) return;
   Adopt(state, *estimate, checked);
+  NoteChange(state, false, estimate->from_fixes);
   // The samples the restored offset stood for are of another offset: forget them. The window's
   // own samples stay, since a (range, distance) pair does not depend on the offset.
   state.restored_samples = 0;
@@ -334,11 +346,13 @@ void SelfCalibrator::Refit(KeyState& state) {
   state.learned.n += state.since_refit;
   state.learned.source = OffsetSource::kLearned;
   state.since_refit = 0;
+  NoteChange(state, false, false);
 }
 
 void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& ranges,
                              const std::optional<PriorFix>& prior) {
   if (!options_.enabled) return;
+  now_s_ = t_s;
   const bool confident = prior && prior->accuracy_m <= options_.max_fix_accuracy_m &&
                          t_s - prior->t_s <= options_.max_fix_age_s;
   for (const ObservedRange& range : ranges) {
@@ -398,6 +412,25 @@ std::string StaleOffsetMessage(const StaleOffset& stale) {
          (stale.kept ? "kept, since [Calibration] RefineSiteOffsets=no: is the site file's offset "
                        "out of date?"
                      : "learning it again from there");
+}
+
+std::string FirstOffsetMessage(const OffsetChange& change) {
+  const LearnedOffset& offset = change.offset;
+  char numbers[200];
+  std::snprintf(numbers, sizeof numbers, " is %.1f m (doubt %.1f m), from %zu ranges ",
+                offset.offset_m, offset.sd_m, offset.n);
+  std::string message =
+      "the first offset of " + offset.key.oui.ToString() + " " +
+      std::string(SubBandName(offset.key.band)) + " " +
+      std::string(RangingModeName(offset.key.mode)) + numbers +
+      (change.from_fixes ? "against the filter's fixes" : "with the device anywhere on the floor");
+  if (offset.mismatch) {
+    std::snprintf(numbers, sizeof numbers, "; %.1f m from the prior (%.1f m)",
+                  std::fabs(offset.offset_m - change.prior_m), change.prior_m);
+    message += numbers;
+    message += ": a gross mismatch (an AP of another make, or a firmware of its own?)";
+  }
+  return message;
 }
 
 std::vector<StaleOffset> SelfCalibrator::TakeStaleOffsets() {

@@ -100,6 +100,20 @@ struct StaleOffset {
 // [Calibration] RefineSiteOffsets=no: is the site file's offset out of date?"
 std::string StaleOffsetMessage(const StaleOffset& stale);
 
+// A key's offset as it changed: at its first estimate, at each refit, and when a restored or site
+// offset its first ranges contradicted was replaced.
+struct OffsetChange {
+  double t_s = 0.0;  // of the epoch that changed it
+  LearnedOffset offset;
+  bool first = false;       // the key's first offset
+  bool from_fixes = false;  // a first or replacing estimate fitted to fixes, not to the floor
+  double prior_m = 0.0;     // where the key started
+};
+// "the first offset of a0:b1:c2 2g4 one_sided is 2612.3 m (doubt 30.0 m), from 60 ranges with
+// the device anywhere on the floor"; a gross mismatch adds "; 412.0 m from the prior (2618.3 m):
+// a gross mismatch (an AP of another make, or a firmware of its own?)".
+std::string FirstOffsetMessage(const OffsetChange& change);
+
 // One successful range of an epoch, raw.
 struct ObservedRange {
   OffsetKey key;
@@ -150,6 +164,8 @@ class SelfCalibrator {
   // the site's offsets are refined (`refine_site_offsets`), else kept and reported.
   // The restored or site offsets found stale since the last call.
   std::vector<StaleOffset> TakeStaleOffsets();
+  // The offsets' changes since the last call, oldest first (the newest 65536 if not taken).
+  std::vector<OffsetChange> TakeChanges();
 
  private:
   struct Sample {
@@ -195,7 +211,8 @@ class SelfCalibrator {
   void CheckFirstRanges(KeyState& state);
   // Makes `estimate`, from `ranges` ranges, the key's offset, as initialised; its table is rebuilt
   // at the next refit.
-  void Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) const;
+  void Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges);
+  void NoteChange(const KeyState& state, bool first, bool from_fixes);
   void Refit(KeyState& state);
   // Adds `sign` times the sample's negative log-likelihood to table entries [first, last).
   void AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
@@ -217,6 +234,8 @@ class SelfCalibrator {
   std::map<OffsetKey, KeyState> keys_;
   std::map<std::pair<int, RangingMode>, std::vector<float>> mixtures_;
   std::vector<StaleOffset> stale_offsets_;
+  double now_s_ = 0.0;  // of the epoch being observed
+  std::vector<OffsetChange> changes_;
 };
 
 }  // namespace rttloc::core

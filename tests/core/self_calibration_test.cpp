@@ -89,6 +89,47 @@ TEST_F(SelfCalibrationTest, AOneSidedKeyWaitsThenInitialisesWithoutAnyPosition) 
   EXPECT_FALSE(learned[0].mismatch);
 }
 
+TEST_F(SelfCalibrationTest, EveryChangeOfAnOffsetIsTakenOnceAndInOrder) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  Feed(calibrator, 8, 2612.0, /*fixes=*/false);  // initialised in the eighth epoch
+  std::vector<OffsetChange> changes = calibrator.TakeChanges();
+  ASSERT_EQ(changes.size(), 1u);
+  EXPECT_TRUE(changes[0].first);
+  EXPECT_FALSE(changes[0].from_fixes);
+  EXPECT_DOUBLE_EQ(changes[0].t_s, 0.25 * 7);
+  EXPECT_EQ(changes[0].offset.source, OffsetSource::kInitialised);
+  EXPECT_DOUBLE_EQ(changes[0].offset.offset_m, calibrator.Offset(kMain)->offset_m);
+  EXPECT_DOUBLE_EQ(changes[0].prior_m, SelfCalibrationOptions{}.one_sided_prior_m);
+  EXPECT_TRUE(calibrator.TakeChanges().empty());
+
+  Feed(calibrator, 10, 2612.0, /*fixes=*/true, 0.0, 8);  // 80 samples: four refits
+  changes = calibrator.TakeChanges();
+  ASSERT_EQ(changes.size(), 4u);
+  for (size_t i = 0; i < changes.size(); ++i) {
+    EXPECT_FALSE(changes[i].first);
+    EXPECT_EQ(changes[i].offset.source, OffsetSource::kLearned);
+    if (i > 0) {
+      EXPECT_GT(changes[i].t_s, changes[i - 1].t_s);
+    }
+  }
+  EXPECT_DOUBLE_EQ(changes.back().offset.offset_m, calibrator.Offset(kMain)->offset_m);
+  EXPECT_DOUBLE_EQ(changes.back().offset.sd_m, calibrator.Offset(kMain)->sd_m);
+}
+
+TEST_F(SelfCalibrationTest, AFirstOffsetIsDescribedWithWhereItCameFrom) {
+  OffsetChange change{
+      1.0, {kMain, 2612.34, 60, OffsetSource::kInitialised, false, 30.0}, true, false, 2618.34};
+  EXPECT_EQ(FirstOffsetMessage(change),
+            "the first offset of a0:00:00 5g-low one_sided is 2612.3 m (doubt 30.0 m), from 60 "
+            "ranges with the device anywhere on the floor");
+  change.offset = {kOdd, 455.0, 64, OffsetSource::kInitialised, true, 10.0};
+  change.from_fixes = true;
+  EXPECT_EQ(FirstOffsetMessage(change),
+            "the first offset of d0:00:00 5g-low one_sided is 455.0 m (doubt 10.0 m), from 64 "
+            "ranges against the filter's fixes; 2163.3 m from the prior (2618.3 m): a gross "
+            "mismatch (an AP of another make, or a firmware of its own?)");
+}
+
 TEST_F(SelfCalibrationTest, AFarFromPriorApIsFoundAndMarkedAsAGrossMismatch) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
   // The odd AP alone: too few APs for the floor, so it waits for fixes, then fits to them.
