@@ -319,6 +319,9 @@ void Daemon::Step() {
     for (const core::StaleOffset& stale : e.pipeline->TakeStaleOffsets()) {
       Log(LogLevel::kWarning, "%s", core::StaleOffsetMessage(stale).c_str());
     }
+    for (const core::OffsetChange& change : e.pipeline->TakeOffsetChanges()) {
+      if (change.first) Log(LogLevel::kInfo, "%s", core::FirstOffsetMessage(change).c_str());
+    }
     if (!step.fixes.empty() && host_now >= next_housekeeping_s_ && !housekeeping_deferred_) {
       // Housekeeping can mean a hundred AP signals: let the fix's go out first (once: a fast
       // replay has a fix in every step).

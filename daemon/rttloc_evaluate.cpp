@@ -50,6 +50,7 @@ struct EvaluateArgs {
   std::string rssi;  // empty: the configuration's
   bool json = false;
   std::string trace;
+  std::string offsets_trace;
   std::string state;       // rttlocd's offsets state file to start every replay from
   std::string save_state;  // where to write the offsets learned by the last replay
   bool chain = false;      // each replay starts from what the one before it ended with
@@ -63,6 +64,17 @@ double SteadyMs() {
 void PrintRow(const char* name, const core::ErrorStats& error, const core::LatencyStats& update) {
   std::printf("%-28s %7zu %8.2f %8.2f %8.2f %8.2f %8.2f %9.3f %9.3f\n", name, error.count,
               error.median, error.p90, error.p95, error.rms, error.max, update.median, update.p99);
+}
+
+nlohmann::json OffsetJson(const core::LearnedOffset& offset) {
+  return {{"oui", offset.key.oui.ToString()},
+          {"band", std::string(core::SubBandName(offset.key.band))},
+          {"mode", std::string(core::RangingModeName(offset.key.mode))},
+          {"offset_m", offset.offset_m},
+          {"sd_m", offset.sd_m},
+          {"n", offset.n},
+          {"source", std::string(core::OffsetSourceName(offset.source))},
+          {"mismatch", offset.mismatch}};
 }
 
 int Run(const EvaluateArgs& args) {
@@ -112,11 +124,13 @@ int Run(const EvaluateArgs& args) {
     stored = std::move(*state);
   }
   std::string state_source = args.state;  // names `stored` in log lines
-  std::ofstream trace;
-  if (!args.trace.empty()) {
-    trace.open(args.trace);
-    if (!trace) {
-      std::fprintf(stderr, "rttloc evaluate: %s: cannot create\n", args.trace.c_str());
+  std::ofstream trace, offsets_trace;
+  for (auto [stream, name] :
+       {std::pair{&trace, &args.trace}, {&offsets_trace, &args.offsets_trace}}) {
+    if (name->empty()) continue;
+    stream->open(*name);
+    if (!*stream) {
+      std::fprintf(stderr, "rttloc evaluate: %s: cannot create\n", name->c_str());
       return 1;
     }
   }
@@ -171,6 +185,14 @@ int Run(const EvaluateArgs& args) {
         std::fprintf(stderr, "rttloc evaluate: warning: %s: %s\n", path.c_str(),
                      core::StaleOffsetMessage(stale).c_str());
       }
+      for (const core::OffsetChange& change : (*session)->pipeline().TakeOffsetChanges()) {
+        if (!offsets_trace) continue;
+        nlohmann::json line = OffsetJson(change.offset);
+        line["replay"] = path;
+        line["t"] = change.t_s;
+        line["first"] = change.first;
+        offsets_trace << line.dump() << '\n';
+      }
     };
     const auto sync = [&] {
       stale_offsets();  // before a device change forgets them
@@ -214,15 +236,7 @@ int Run(const EvaluateArgs& args) {
       stored = to_save;
       state_source = "what " + path + " ended with";
     }
-    for (const core::LearnedOffset& offset : last_offsets) {
-      offsets.push_back({{"oui", offset.key.oui.ToString()},
-                         {"band", std::string(core::SubBandName(offset.key.band))},
-                         {"mode", std::string(core::RangingModeName(offset.key.mode))},
-                         {"offset_m", offset.offset_m},
-                         {"n", offset.n},
-                         {"source", std::string(core::OffsetSourceName(offset.source))},
-                         {"mismatch", offset.mismatch}});
-    }
+    for (const core::LearnedOffset& offset : last_offsets) offsets.push_back(OffsetJson(offset));
     item["offsets"] = offsets;
     nlohmann::json p0s = nlohmann::json::array();
     const core::Pipeline& pipeline = (*session)->pipeline();
@@ -303,6 +317,8 @@ void RegisterEvaluate(CLI::App& app) {
       ->check(CLI::IsMember({"off", "unanswered", "all"}));
   command->add_flag("--json", args->json, "print one JSON object instead of a table");
   command->add_option("--trace", args->trace, "write every fix as a JSON line to this file");
+  command->add_option("--offsets-trace", args->offsets_trace,
+                      "write every change of a learned offset as a JSON line to this file");
   command->add_option("--state", args->state,
                       "start every replay from the offsets in this rttlocd state file that "
                       "are its Wi-Fi device's, as rttlocd does after a restart (with "

@@ -211,6 +211,10 @@ class OffsetsStateTest(unittest.TestCase):
             # (sd_m is how far the learner still lets its steps go, not an interval: a sanitizer
             # build once saw 4.2 m off with sd 0.57 m at 340 results.)
             self.assertLess(error_m, 5.0, row)
+        log = daemon.read_log()
+        for row in interior:  # each key's first offset is in the journal, once
+            first = f"the first offset of {row['oui']} {row['band']} one_sided is "
+            self.assertEqual(log.count(first), 1, log)
         fix = json.loads(harness.ctl(self.bus, "position", "--json").stdout)
         self.assertGreater(fix["UsedAps"], 0, fix)
         self.assertEqual(daemon.stop(), 0, daemon.read_log())

@@ -123,6 +123,27 @@ with tempfile.TemporaryDirectory() as work:
     expect_error(["calibrate", "--iterations", "2", "--replay", replay], ["--iterations", "--self"],
                  "calibrate --iterations without --self is refused")
 
+    offsets_trace = os.path.join(work, "offsets.jsonl")
+    evaluated = json.loads(run("evaluate", "--site", os.path.join(blind, "boxstore.site.json"),
+                               "--replay", os.path.join(blind, "boxstore-1.replay.jsonl"),
+                               "--offsets-trace", offsets_trace, "--json").stdout)
+    changes = [json.loads(line) for line in open(offsets_trace)]
+    last_change, firsts, ordered = {}, set(), True
+    for change in changes:
+        k = (change["oui"], change["band"], change["mode"])
+        ordered &= k not in last_change or change["t"] >= last_change[k]["t"]
+        last_change[k] = change
+        if change["first"]:
+            firsts.add(k)
+    final = {(o["oui"], o["band"], o["mode"]): o for o in evaluated["offsets"]
+             if o["source"] in ("initialised", "learned")}
+    check(changes and ordered and set(final) <= firsts
+          and all(last_change[k]["offset_m"] == o["offset_m"] and last_change[k]["n"] == o["n"]
+                  for k, o in final.items()),
+          f"evaluate --offsets-trace writes each key's first offset and every change after, in "
+          f"order, ending with the offsets --json reports ({len(changes)} changes, "
+          f"{len(firsts)} first, {len(final)} keys)")
+
     blind_site = os.path.join(blind, "boxstore.site.json")
     blind_replay = os.path.join(blind, "boxstore-1.replay.jsonl")
     state = os.path.join(work, "offsets.json")
