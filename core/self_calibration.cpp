@@ -230,7 +230,7 @@ void SelfCalibrator::NoteChange(const KeyState& state, bool first, bool from_fix
 
 std::vector<OffsetChange> SelfCalibrator::TakeChanges() { return std::exchange(changes_, {}); }
 
-void SelfCalibrator::Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) {
+void SelfCalibrator::Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) const {
   state.learned.offset_m = estimate.offset_m;
   state.learned.sd_m = estimate.sd_m;
   state.learned.n = ranges;

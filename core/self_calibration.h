@@ -109,8 +109,8 @@ struct OffsetChange {
   bool from_fixes = false;  // a first or replacing estimate fitted to fixes, not to the floor
   double prior_m = 0.0;     // where the key started
 };
-// "the first offset of a0:b1:c2 2g4 one_sided is 2612.3 m (doubt 30.0 m), from 60 ranges with
-// the device anywhere on the floor"; a gross mismatch adds "; 412.0 m from the prior (2618.3 m):
+// "the first offset of a0:b1:c2 2g4 one_sided is 2570.7 m (doubt 30.0 m), from 60 ranges with
+// the device anywhere on the floor"; a gross mismatch adds "; 2161.1 m from the prior (2618.3 m):
 // a gross mismatch (an AP of another make, or a firmware of its own?)".
 std::string FirstOffsetMessage(const OffsetChange& change);
 
@@ -211,7 +211,7 @@ class SelfCalibrator {
   void CheckFirstRanges(KeyState& state);
   // Makes `estimate`, from `ranges` ranges, the key's offset, as initialised; its table is rebuilt
   // at the next refit.
-  void Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges);
+  void Adopt(KeyState& state, const InitialEstimate& estimate, size_t ranges) const;
   void NoteChange(const KeyState& state, bool first, bool from_fixes);
   void Refit(KeyState& state);
   // Adds `sign` times the sample's negative log-likelihood to table entries [first, last).

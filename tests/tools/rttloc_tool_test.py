@@ -123,10 +123,21 @@ with tempfile.TemporaryDirectory() as work:
     expect_error(["calibrate", "--iterations", "2", "--replay", replay], ["--iterations", "--self"],
                  "calibrate --iterations without --self is refused")
 
+    blind_site = os.path.join(blind, "boxstore.site.json")
+    blind_replay = os.path.join(blind, "boxstore-1.replay.jsonl")
+    state = os.path.join(work, "offsets.json")
     offsets_trace = os.path.join(work, "offsets.jsonl")
-    evaluated = json.loads(run("evaluate", "--site", os.path.join(blind, "boxstore.site.json"),
-                               "--replay", os.path.join(blind, "boxstore-1.replay.jsonl"),
-                               "--offsets-trace", offsets_trace, "--json").stdout)
+    first = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay, "--json",
+                           "--save-state", state, "--offsets-trace", offsets_trace).stdout)
+    saved = json.load(open(state))
+    final = {(o["oui"], o["band"], o["mode"]): o for o in first["offsets"]
+             if o["source"] in ("initialised", "learned")}
+    learned_keys = set(final)
+    check(saved["format"] == "rttloc-offsets" and saved["site"] == json.load(open(blind_site))["name"]
+          and [d["device"] for d in saved["devices"]] == [""]
+          and {(o["oui"], o["band"], o["mode"]) for o in saved["devices"][0]["offsets"]}
+          == learned_keys and len(learned_keys) >= 3,
+          f"evaluate --save-state writes the {len(learned_keys)} offsets it learned as a state file")
     changes = [json.loads(line) for line in open(offsets_trace)]
     last_change, firsts, ordered = {}, set(), True
     for change in changes:
@@ -135,28 +146,12 @@ with tempfile.TemporaryDirectory() as work:
         last_change[k] = change
         if change["first"]:
             firsts.add(k)
-    final = {(o["oui"], o["band"], o["mode"]): o for o in evaluated["offsets"]
-             if o["source"] in ("initialised", "learned")}
-    check(changes and ordered and set(final) <= firsts
+    check(changes and ordered and learned_keys <= firsts
           and all(last_change[k]["offset_m"] == o["offset_m"] and last_change[k]["n"] == o["n"]
                   for k, o in final.items()),
           f"evaluate --offsets-trace writes each key's first offset and every change after, in "
           f"order, ending with the offsets --json reports ({len(changes)} changes, "
           f"{len(firsts)} first, {len(final)} keys)")
-
-    blind_site = os.path.join(blind, "boxstore.site.json")
-    blind_replay = os.path.join(blind, "boxstore-1.replay.jsonl")
-    state = os.path.join(work, "offsets.json")
-    first = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay, "--json",
-                           "--save-state", state).stdout)
-    saved = json.load(open(state))
-    learned_keys = {(o["oui"], o["band"], o["mode"]) for o in first["offsets"]
-                    if o["source"] in ("initialised", "learned")}
-    check(saved["format"] == "rttloc-offsets" and saved["site"] == json.load(open(blind_site))["name"]
-          and [d["device"] for d in saved["devices"]] == [""]
-          and {(o["oui"], o["band"], o["mode"]) for o in saved["devices"][0]["offsets"]}
-          == learned_keys and len(learned_keys) >= 3,
-          f"evaluate --save-state writes the {len(learned_keys)} offsets it learned as a state file")
     again = json.loads(run("evaluate", "--site", blind_site, "--replay", blind_replay, "--json",
                            "--state", state).stdout)
     check(again["fixes"] > first["fixes"],
