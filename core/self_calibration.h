@@ -164,7 +164,8 @@ class SelfCalibrator {
   // the site's offsets are refined (`refine_site_offsets`), else kept and reported.
   // The restored or site offsets found stale since the last call.
   std::vector<StaleOffset> TakeStaleOffsets();
-  // The offsets' changes since the last call, oldest first (the newest 65536 if not taken).
+  // The offsets' changes since the last call, oldest first (left untaken, the older half goes
+  // at 65536).
   std::vector<OffsetChange> TakeChanges();
 
  private:
