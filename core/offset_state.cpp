@@ -11,11 +11,6 @@ namespace {
 
 constexpr std::string_view kFormat = "rttloc-offsets";
 
-std::string KeyText(const OffsetKey& key) {
-  return key.oui.ToString() + " " + std::string(SubBandName(key.band)) + " " +
-         std::string(RangingModeName(key.mode));
-}
-
 // nlohmann's "[json.exception.parse_error.101] parse error at line 1, column 2: what" -> "what".
 std::string ParseErrorDetail(const std::string& what) {
   const size_t colon = what.find(": ");
@@ -120,7 +115,7 @@ Result<std::vector<LearnedOffset>> ParseOffsets(JsonObjectReader& reader,
     auto [it, inserted] = first_index.emplace(offset.key, i);
     if (!inserted) {
       return JsonError(path, "duplicate of " + prefix + "offsets[" + std::to_string(it->second) +
-                                 "] (" + KeyText(offset.key) + ")");
+                                 "] (" + OffsetKeyText(offset.key) + ")");
     }
     offsets.push_back(offset);
   }
@@ -300,20 +295,22 @@ void PutDeviceOffsets(OffsetState& state, DeviceOffsets entry) {
   }
 }
 
+nlohmann::json LearnedOffsetJson(const LearnedOffset& offset) {
+  return {{"oui", offset.key.oui.ToString()},
+          {"band", std::string(SubBandName(offset.key.band))},
+          {"mode", std::string(RangingModeName(offset.key.mode))},
+          {"offset_m", offset.offset_m},
+          {"sd_m", offset.sd_m},
+          {"n", static_cast<uint64_t>(offset.n)},
+          {"source", std::string(OffsetSourceName(offset.source))},
+          {"mismatch", offset.mismatch}};
+}
+
 std::string OffsetStateToJson(const OffsetState& state) {
   Json devices = Json::array();
   for (const DeviceOffsets& device : state.devices) {
     Json offsets = Json::array();
-    for (const LearnedOffset& offset : device.offsets) {
-      offsets.push_back({{"oui", offset.key.oui.ToString()},
-                         {"band", std::string(SubBandName(offset.key.band))},
-                         {"mode", std::string(RangingModeName(offset.key.mode))},
-                         {"offset_m", offset.offset_m},
-                         {"sd_m", offset.sd_m},
-                         {"n", static_cast<uint64_t>(offset.n)},
-                         {"source", std::string(OffsetSourceName(offset.source))},
-                         {"mismatch", offset.mismatch}});
-    }
+    for (const LearnedOffset& offset : device.offsets) offsets.push_back(LearnedOffsetJson(offset));
     Json p0s = Json::array();
     for (const StoredP0& p0 : device.rssi_p0) {
       p0s.push_back({{"ap", p0.ap},

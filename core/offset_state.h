@@ -9,6 +9,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/band.h"
 #include "core/result.h"
 #include "core/rssi_calibration.h"
@@ -80,6 +82,9 @@ std::vector<LearnedOffset> PersistableOffsets(const std::vector<LearnedOffset>& 
 
 // One JSON object, newline-terminated; doubles round-trip exactly.
 std::string OffsetStateToJson(const OffsetState& state);
+// One learned offset as the state file keeps it (and `rttloc evaluate --json` reports it):
+// {"oui", "band", "mode", "offset_m", "sd_m", "n", "source", "mismatch"}.
+nlohmann::json LearnedOffsetJson(const LearnedOffset& offset);
 
 // Strict: anything but a well-formed version-1, -2 or -3 file is an error naming `source` and what
 // is wrong (empty, truncated, not JSON, wrong format or version, a bad or duplicated key or device,

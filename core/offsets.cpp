@@ -2,6 +2,11 @@
 
 namespace rttloc::core {
 
+std::string OffsetKeyText(const OffsetKey& key) {
+  return key.oui.ToString() + " " + std::string(SubBandName(key.band)) + " " +
+         std::string(RangingModeName(key.mode));
+}
+
 OffsetTable::OffsetTable(const std::vector<OffsetEntry>& entries) {
   for (const OffsetEntry& entry : entries) offsets_[entry.key] = entry.offset_m;
 }

@@ -7,6 +7,7 @@
 #include <compare>
 #include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "core/band.h"
@@ -26,6 +27,9 @@ struct OffsetKey {
   RangingMode mode = RangingMode::kOneSided;
   auto operator<=>(const OffsetKey&) const = default;
 };
+
+// "a0:b1:c2 2g4 one_sided", as log lines name a key.
+std::string OffsetKeyText(const OffsetKey& key);
 
 struct OffsetEntry {
   OffsetKey key;

@@ -407,8 +407,7 @@ std::string StaleOffsetMessage(const StaleOffset& stale) {
                 " (%.1f m) is %.1f m from what its first %zu ranges say (%.1f m): ", stale.offset_m,
                 std::fabs(stale.estimate_m - stale.offset_m), stale.ranges, stale.estimate_m);
   return std::string(stale.from_site ? "the site's offset of " : "the restored offset of ") +
-         stale.key.oui.ToString() + " " + std::string(SubBandName(stale.key.band)) + " " +
-         std::string(RangingModeName(stale.key.mode)) + numbers +
+         OffsetKeyText(stale.key) + numbers +
          (stale.kept ? "kept, since [Calibration] RefineSiteOffsets=no: is the site file's offset "
                        "out of date?"
                      : "learning it again from there");
@@ -420,9 +419,7 @@ std::string FirstOffsetMessage(const OffsetChange& change) {
   std::snprintf(numbers, sizeof numbers, " is %.1f m (doubt %.1f m), from %zu ranges ",
                 offset.offset_m, offset.sd_m, offset.n);
   std::string message =
-      "the first offset of " + offset.key.oui.ToString() + " " +
-      std::string(SubBandName(offset.key.band)) + " " +
-      std::string(RangingModeName(offset.key.mode)) + numbers +
+      "the first offset of " + OffsetKeyText(offset.key) + numbers +
       (change.from_fixes ? "against the filter's fixes" : "with the device anywhere on the floor");
   if (offset.mismatch) {
     std::snprintf(numbers, sizeof numbers, "; %.1f m from the prior (%.1f m)",

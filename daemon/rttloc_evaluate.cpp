@@ -66,17 +66,6 @@ void PrintRow(const char* name, const core::ErrorStats& error, const core::Laten
               error.median, error.p90, error.p95, error.rms, error.max, update.median, update.p99);
 }
 
-nlohmann::json OffsetJson(const core::LearnedOffset& offset) {
-  return {{"oui", offset.key.oui.ToString()},
-          {"band", std::string(core::SubBandName(offset.key.band))},
-          {"mode", std::string(core::RangingModeName(offset.key.mode))},
-          {"offset_m", offset.offset_m},
-          {"sd_m", offset.sd_m},
-          {"n", offset.n},
-          {"source", std::string(core::OffsetSourceName(offset.source))},
-          {"mismatch", offset.mismatch}};
-}
-
 int Run(const EvaluateArgs& args) {
   Config config;
   if (!args.config.empty()) {
@@ -187,7 +176,7 @@ int Run(const EvaluateArgs& args) {
       }
       for (const core::OffsetChange& change : (*session)->pipeline().TakeOffsetChanges()) {
         if (!offsets_trace) continue;
-        nlohmann::json line = OffsetJson(change.offset);
+        nlohmann::json line = core::LearnedOffsetJson(change.offset);
         line["replay"] = path;
         line["t"] = change.t_s;
         line["first"] = change.first;
@@ -236,7 +225,8 @@ int Run(const EvaluateArgs& args) {
       stored = to_save;
       state_source = "what " + path + " ended with";
     }
-    for (const core::LearnedOffset& offset : last_offsets) offsets.push_back(OffsetJson(offset));
+    for (const core::LearnedOffset& offset : last_offsets)
+      offsets.push_back(core::LearnedOffsetJson(offset));
     item["offsets"] = offsets;
     nlohmann::json p0s = nlohmann::json::array();
     const core::Pipeline& pipeline = (*session)->pipeline();
