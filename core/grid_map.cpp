@@ -125,4 +125,21 @@ std::vector<double> FreeCellDistanceHistogram(const GridMap& map, const Eigen::V
   return counts;
 }
 
+std::vector<Eigen::Vector3d> FreeFloorLattice(const GridMap& map, double spacing_m) {
+  std::vector<Eigen::Vector3d> points_m;
+  for (int stride : {std::max(1, static_cast<int>(std::lround(spacing_m / map.cell_m()))), 1}) {
+    for (int level = 0; level < map.level_count(); ++level) {
+      for (int iy = stride / 2; iy < map.ny(); iy += stride) {
+        for (int ix = stride / 2; ix < map.nx(); ix += stride) {
+          if (map.IsFree(map.Index(level, iy, ix))) {
+            points_m.emplace_back(map.CellX(ix), map.CellY(iy), map.DeviceZ(level));
+          }
+        }
+      }
+    }
+    if (!points_m.empty()) break;
+  }
+  return points_m;
+}
+
 }  // namespace rttloc::core

@@ -80,6 +80,11 @@ class GridMap {
 std::vector<double> FreeCellDistanceHistogram(const GridMap& map, const Eigen::Vector3d& point_m,
                                               double bin_m);
 
+// Free cells about `spacing_m` apart on every level, at the device height (absolute): places the
+// device could be, few enough to sum a likelihood over. A floor too small or too cluttered for the
+// lattice gives every free cell.
+std::vector<Eigen::Vector3d> FreeFloorLattice(const GridMap& map, double spacing_m);
+
 }  // namespace rttloc::core
 
 #endif  // RTTLOC_CORE_GRID_MAP_H_

@@ -49,20 +49,7 @@ RssiCalibrator::RssiCalibrator(const Site& site, const GridMap& map, const RssiM
     ap_positions_m_.emplace_back(ap.position.x(), ap.position.y(),
                                  site.AbsoluteZ(ap.level, ap.position.z()));
   }
-  // A floor too small or too cluttered for the lattice takes every free cell.
-  for (int stride :
-       {std::max(1, static_cast<int>(std::lround(kFloorLatticeM / map.cell_m()))), 1}) {
-    for (int level = 0; level < map.level_count(); ++level) {
-      for (int iy = stride / 2; iy < map.ny(); iy += stride) {
-        for (int ix = stride / 2; ix < map.nx(); ix += stride) {
-          if (map.IsFree(map.Index(level, iy, ix))) {
-            floor_points_m_.emplace_back(map.CellX(ix), map.CellY(iy), map.DeviceZ(level));
-          }
-        }
-      }
-    }
-    if (!floor_points_m_.empty()) break;
-  }
+  floor_points_m_ = FreeFloorLattice(map, kFloorLatticeM);
   const size_t entries = static_cast<size_t>(2.0 * kTableReachDb / kTableStepDb) + 1;
   for (size_t i = 0; i < entries; ++i) {
     const double x = static_cast<double>(i) * kTableStepDb - kTableReachDb;
