@@ -125,7 +125,8 @@ nlohmann::json EvaluationJson(const ErrorStats& error, const LatencyStats& updat
                     {"rms", NumberOrNull(error.rms)},
                     {"max", NumberOrNull(error.max)}};
   out["update_ms"] = {{"median", NumberOrNull(update_ms.median)},
-                      {"p99", NumberOrNull(update_ms.p99)}};
+                      {"p99", NumberOrNull(update_ms.p99)},
+                      {"max", NumberOrNull(update_ms.max)}};
   return out;
 }
 

@@ -64,7 +64,7 @@ class TruthTrack : public TruthSource {
 };
 
 // The DESIGN.md sec. 5 object:
-//   {"fixes": N, "error_m": {"median", "p90", "p95", "rms", "max"}, "update_ms": {"median", "p99"}}
+//   {"fixes": N, "error_m": {"median", "p90", "p95", "rms", "max"}, "update_ms": {"median", "p99", "max"}}
 // with N = error.count and every NaN written as null. Callers may add keys.
 nlohmann::json EvaluationJson(const ErrorStats& error, const LatencyStats& update_ms);
 

@@ -191,9 +191,10 @@ TEST(EvaluationJsonTest, HasTheDesignShape) {
   EXPECT_DOUBLE_EQ(j.at("error_m").at("median").get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(j.at("error_m").at("max").get<double>(), 3.0);
   ASSERT_TRUE(j.at("update_ms").is_object());
-  EXPECT_EQ(j.at("update_ms").size(), 2u);
+  EXPECT_EQ(j.at("update_ms").size(), 3u);
   EXPECT_DOUBLE_EQ(j.at("update_ms").at("median").get<double>(), 1.0);
   EXPECT_DOUBLE_EQ(j.at("update_ms").at("p99").get<double>(), 1.49);
+  EXPECT_DOUBLE_EQ(j.at("update_ms").at("max").get<double>(), 1.5);
   EXPECT_EQ(j.size(), 3u);
 }
 
@@ -205,6 +206,7 @@ TEST(EvaluationJsonTest, NaNIsWrittenAsNull) {
   }
   EXPECT_TRUE(j.at("update_ms").at("median").is_null());
   EXPECT_TRUE(j.at("update_ms").at("p99").is_null());
+  EXPECT_TRUE(j.at("update_ms").at("max").is_null());
   EXPECT_EQ(j.dump().find("NaN"), std::string::npos);
   EXPECT_NE(j.dump().find("\"median\":null"), std::string::npos);
 }
