@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
+#include <span>
 #include <utility>
 
 #include "core/band.h"
@@ -28,6 +30,17 @@ constexpr double kFixInitWindowM = 150.0;
 // offset can move a while before the table has to move with it.
 constexpr double kNllStepM = 0.25;
 constexpr double kNllMarginM = 5.0;
+
+// The joint floor start: its lattice of places; how far each round searches (the first twice a
+// floor start's doubt); how many recent ranges a key needs to take part; how often it is
+// repeated; which places a key's scan skips (where the other keys' densities are below this part
+// of the epoch's best); and every how many epochs the common move reads.
+constexpr double kJointLatticeM = 4.0;
+constexpr double kJointReachM[] = {60.0, 10.0, 4.0};
+constexpr size_t kJointMinRanges = 20;
+constexpr uint64_t kJointEveryEpochs = 20;
+constexpr double kJointPlaceCutoff = 1e-4;
+constexpr size_t kJointCommonStride = 4;
 
 }  // namespace
 
@@ -78,11 +91,27 @@ Result<OffsetSource> ParseOffsetSource(std::string_view name) {
 
 SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
                                const SelfCalibrationOptions& options,
-                               const ObservationModel& one_sided, const ObservationModel& two_sided)
+                               const OneSidedModel& one_sided, const ObservationModel& two_sided)
     : map_(&map), options_(options), one_sided_(&one_sided), two_sided_(&two_sided) {
   for (const SiteAp& ap : site.aps) {
     ap_positions_m_.emplace_back(ap.position.x(), ap.position.y(),
                                  site.AbsoluteZ(ap.level, ap.position.z()));
+  }
+  if (options_.enabled && options_.joint_epochs > 0) {
+    lattice_m_ = FreeFloorLattice(map, kJointLatticeM);
+    double farthest_m = 0.0;
+    for (const Eigen::Vector3d& ap : ap_positions_m_) {
+      for (const Eigen::Vector3d& place : lattice_m_) {
+        farthest_m = std::max(farthest_m, (place - ap).norm());
+      }
+    }
+    distance_bins_ = static_cast<size_t>(std::lround(farthest_m / kDistanceBinM)) + 1;
+    for (const Eigen::Vector3d& ap : ap_positions_m_) {
+      std::vector<uint32_t>& bins = lattice_bins_.emplace_back();
+      for (const Eigen::Vector3d& place : lattice_m_) {
+        bins.push_back(static_cast<uint32_t>(std::lround((place - ap).norm() / kDistanceBinM)));
+      }
+    }
   }
   for (const OffsetEntry& entry : site.offsets) {
     KeyState state;
@@ -189,6 +218,10 @@ std::optional<SelfCalibrator::InitialEstimate> SelfCalibrator::EstimateInitial(
     return InitialEstimate{MinimizeScan(nll, scan_low, std::max(scan_low, scan_high), kScanStepM),
                            options_.fix_init_sd_m, true};
   }
+  return InitialEstimate{FloorMixtureEstimate(mode, samples), options_.floor_init_sd_m, false};
+}
+
+double SelfCalibrator::FloorMixtureEstimate(RangingMode mode, const std::deque<Sample>& samples) {
   std::vector<const std::vector<float>*> mixtures;
   for (const Sample& sample : samples) mixtures.push_back(&FloorMixture(sample.ap_index, mode));
   // Off the mixture's table, a corrected range is as unlikely as an outlier can be.
@@ -206,18 +239,231 @@ std::optional<SelfCalibrator::InitialEstimate> SelfCalibrator::EstimateInitial(
     }
     return total;
   };
-  return InitialEstimate{MinimizeScan(nll, low, high, 0.5), options_.floor_init_sd_m, false};
+  const bool one_sided = mode == RangingMode::kOneSided;
+  return MinimizeScan(nll, one_sided ? kOneSidedSearchLowM : kTwoSidedSearchLowM,
+                      one_sided ? kOneSidedSearchHighM : kTwoSidedSearchHighM, 0.5);
 }
 
 void SelfCalibrator::Initialise(KeyState& state) {
-  const std::optional<InitialEstimate> estimate =
-      EstimateInitial(state.learned.key.mode, state.samples);
+  std::optional<InitialEstimate> estimate = EstimateInitial(state.learned.key.mode, state.samples);
   if (!estimate) return;
+  if (!estimate->from_fixes && state.learned.key.mode == RangingMode::kOneSided &&
+      JointStartsOpen()) {
+    if (first_floor_start_epoch_ == 0) first_floor_start_epoch_ = epochs_;
+    const std::map<OffsetKey, double> joint = JointOffsets(&state.learned.key, estimate->offset_m);
+    if (auto it = joint.find(state.learned.key); it != joint.end()) {
+      estimate->offset_m = it->second;
+      state.joint = true;
+    }
+    TakeJointOffsets(joint, &state.learned.key);
+  }
   Adopt(state, *estimate, state.samples.size());
   NoteChange(state, true, estimate->from_fixes);
   state.usable = true;
   // Learning starts afresh: the samples kept are those with a distance.
   std::erase_if(state.samples, [](const Sample& sample) { return sample.distance_m < 0.0; });
+}
+
+bool SelfCalibrator::JointStartsOpen() const {
+  return !lattice_m_.empty() && (first_floor_start_epoch_ == 0 ||
+                                 epochs_ <= first_floor_start_epoch_ + options_.joint_epochs);
+}
+
+void SelfCalibrator::RecordEpoch(const std::vector<ObservedRange>& ranges) {
+  ++epochs_;
+  if (!JointStartsOpen()) {
+    std::deque<std::vector<EpochRange>>().swap(recent_epochs_);
+    return;
+  }
+  std::vector<EpochRange>& epoch = recent_epochs_.emplace_back();
+  for (const ObservedRange& range : ranges) {
+    if (range.key.mode == RangingMode::kOneSided) {
+      epoch.push_back({range.key, static_cast<int32_t>(range.ap_index), range.measured_m});
+    }
+  }
+  while (recent_epochs_.size() > options_.joint_epochs) recent_epochs_.pop_front();
+}
+
+void SelfCalibrator::RepeatJointStart() {
+  if (first_floor_start_epoch_ == 0 || epochs_ == first_floor_start_epoch_ || !JointStartsOpen() ||
+      (epochs_ - first_floor_start_epoch_) % kJointEveryEpochs != 0) {
+    return;
+  }
+  TakeJointOffsets(JointOffsets(nullptr, 0.0), nullptr);
+}
+
+void SelfCalibrator::TakeJointOffsets(const std::map<OffsetKey, double>& joint,
+                                      const OffsetKey* starting) {
+  for (const auto& [key, offset_m] : joint) {
+    auto it = keys_.find(key);
+    if (it == keys_.end() || !it->second.joint || !it->second.usable ||
+        (starting && key == *starting) || it->second.learned.offset_m == offset_m) {
+      continue;
+    }
+    it->second.learned.offset_m = offset_m;
+    NoteChange(it->second, false, false);
+  }
+}
+
+void SelfCalibrator::BuildFitTable() {
+  OneSidedModelParams constant_spread = one_sided_->params();
+  constant_spread.sigma_slope = 0.0;
+  constant_spread.beta_per_m = 0.0;
+  const OneSidedModel model(constant_spread);
+  const size_t steps = static_cast<size_t>((kMixtureHighM - kMixtureLowM) / kMixtureStepM) + 1;
+  fit_table_.resize(steps * distance_bins_);
+  for (size_t k = 0; k < steps; ++k) {
+    model.Tabulate(kMixtureLowM + static_cast<double>(k) * kMixtureStepM, kDistanceBinM,
+                   std::span<float>(&fit_table_[k * distance_bins_], distance_bins_));
+  }
+  fit_floor_ = static_cast<float>(model.Density(1e6, 10.0));
+}
+
+void SelfCalibrator::MultiplyFit(int ap_index, double corrected_m, std::span<const uint32_t> places,
+                                 std::span<double> product) const {
+  const std::vector<uint32_t>& bins = lattice_bins_[static_cast<size_t>(ap_index)];
+  const double u = (corrected_m - kMixtureLowM) / kMixtureStepM;
+  const size_t steps = fit_table_.size() / distance_bins_;
+  if (!(u >= 0.0 && u < static_cast<double>(steps - 1))) {
+    for (size_t q = 0; q < places.size(); ++q) product[q] *= fit_floor_;
+    return;
+  }
+  const auto k = static_cast<size_t>(u);
+  const auto fraction = static_cast<float>(u - static_cast<double>(k));
+  const float* low = &fit_table_[k * distance_bins_];
+  const float* high = low + distance_bins_;
+  for (size_t q = 0; q < places.size(); ++q) {
+    const uint32_t bin = bins[places[q]];
+    product[q] *= std::max(fit_floor_, low[bin] + fraction * (high[bin] - low[bin]));
+  }
+}
+
+std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starting,
+                                                         double starting_m) {
+  if (fit_table_.empty()) BuildFitTable();
+  // The keys with enough recent ranges: moved (starting, still collecting, or started jointly)
+  // or held at their offsets.
+  std::map<OffsetKey, std::deque<Sample>> heard;
+  for (const std::vector<EpochRange>& epoch : recent_epochs_) {
+    for (const EpochRange& range : epoch) {
+      heard[range.key].push_back({range.measured_m, -1.0f, range.ap_index});
+    }
+  }
+  std::vector<OffsetKey> keys;
+  std::vector<double> offsets;
+  std::vector<bool> moved;
+  std::map<OffsetKey, size_t> index;
+  for (const auto& [key, ranges] : heard) {
+    const bool is_starting = starting && key == *starting;
+    if (ranges.size() < kJointMinRanges && !is_starting) continue;
+    auto it = keys_.find(key);
+    const bool usable = !is_starting && it != keys_.end() && it->second.usable;
+    index[key] = keys.size();
+    keys.push_back(key);
+    moved.push_back(!usable || it->second.joint);
+    offsets.push_back(is_starting ? starting_m
+                      : usable    ? it->second.learned.offset_m
+                                  : FloorMixtureEstimate(RangingMode::kOneSided, ranges));
+  }
+  struct Range {
+    size_t key;
+    int32_t ap_index;
+    double measured_m;
+  };
+  std::vector<std::vector<Range>> epochs;
+  for (const std::vector<EpochRange>& epoch : recent_epochs_) {
+    std::vector<Range> kept;
+    for (const EpochRange& range : epoch) {
+      if (auto it = index.find(range.key); it != index.end()) {
+        kept.push_back({it->second, range.ap_index, range.measured_m});
+      }
+    }
+    if (!kept.empty()) epochs.push_back(std::move(kept));
+  }
+  const size_t places = lattice_m_.size();
+  std::vector<uint32_t> every_place(places);
+  for (size_t p = 0; p < places; ++p) every_place[p] = static_cast<uint32_t>(p);
+  std::vector<double> product(places);
+  // -log of the mean over the places of an epoch's product, its sum known.
+  auto mean_nll = [&](double sum) {
+    return -std::log(std::max(sum / static_cast<double>(places), 1e-300));
+  };
+  for (double reach_m : kJointReachM) {
+    auto common = [&](double shift_m) {
+      double total = 0.0;
+      for (size_t e = 0; e < epochs.size(); e += kJointCommonStride) {
+        bool moves = false;
+        std::fill(product.begin(), product.end(), 1.0);
+        for (const Range& range : epochs[e]) {
+          moves = moves || moved[range.key];
+          const double shift = moved[range.key] ? shift_m : 0.0;
+          MultiplyFit(range.ap_index, range.measured_m - offsets[range.key] - shift, every_place,
+                      product);
+        }
+        if (moves) total += mean_nll(std::accumulate(product.begin(), product.end(), 0.0));
+      }
+      return total;
+    };
+    const double coarse = MinimizeScan(common, -reach_m, reach_m, 2.0);
+    const double shift_m = MinimizeScan(common, coarse - 2.0, coarse + 2.0, 0.5);
+    for (size_t j = 0; j < keys.size(); ++j) {
+      if (moved[j]) offsets[j] += shift_m;
+    }
+    for (size_t j = 0; j < keys.size(); ++j) {
+      if (!moved[j]) continue;
+      // The other keys' part of each of key j's epochs, over the places they leave plausible.
+      struct Epoch {
+        const std::vector<Range>* ranges;
+        std::vector<uint32_t> places;
+        std::vector<double> others;
+      };
+      std::vector<Epoch> own;
+      for (const std::vector<Range>& epoch : epochs) {
+        if (std::none_of(epoch.begin(), epoch.end(),
+                         [&](const Range& range) { return range.key == j; })) {
+          continue;
+        }
+        std::fill(product.begin(), product.end(), 1.0);
+        for (const Range& range : epoch) {
+          if (range.key != j) {
+            MultiplyFit(range.ap_index, range.measured_m - offsets[range.key], every_place,
+                        product);
+          }
+        }
+        const double best = *std::max_element(product.begin(), product.end());
+        Epoch& kept = own.emplace_back();
+        kept.ranges = &epoch;
+        for (size_t p = 0; p < places; ++p) {
+          if (product[p] >= kJointPlaceCutoff * best) {
+            kept.places.push_back(static_cast<uint32_t>(p));
+            kept.others.push_back(product[p]);
+          }
+        }
+      }
+      std::vector<double> live;
+      auto alone = [&](double offset_m) {
+        double total = 0.0;
+        for (const Epoch& epoch : own) {
+          live.assign(epoch.others.begin(), epoch.others.end());
+          for (const Range& range : *epoch.ranges) {
+            if (range.key == j) {
+              MultiplyFit(range.ap_index, range.measured_m - offset_m, epoch.places, live);
+            }
+          }
+          total += mean_nll(std::accumulate(live.begin(), live.end(), 0.0));
+        }
+        return total;
+      };
+      const double key_coarse =
+          MinimizeScan(alone, offsets[j] - reach_m, offsets[j] + reach_m, 2.0);
+      offsets[j] = MinimizeScan(alone, key_coarse - 2.0, key_coarse + 2.0, 0.5);
+    }
+  }
+  std::map<OffsetKey, double> joint;
+  for (size_t j = 0; j < keys.size(); ++j) {
+    if (moved[j]) joint[keys[j]] = offsets[j];
+  }
+  return joint;
 }
 
 void SelfCalibrator::NoteChange(const KeyState& state, bool first, bool from_fixes) {
@@ -353,6 +599,7 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
                              const std::optional<PriorFix>& prior) {
   if (!options_.enabled) return;
   now_s_ = t_s;
+  RecordEpoch(ranges);
   const bool confident = prior && prior->accuracy_m <= options_.max_fix_accuracy_m &&
                          t_s - prior->t_s <= options_.max_fix_age_s;
   for (const ObservedRange& range : ranges) {
@@ -399,6 +646,7 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
     }
     if (++state.since_refit >= options_.refit_every) Refit(state);
   }
+  RepeatJointStart();
 }
 
 std::string StaleOffsetMessage(const StaleOffset& stale) {

@@ -9,15 +9,24 @@
 //     anywhere on the free floor: p(y | o) = sum over distances d of w_a(d) p(y - o | d), w_a the
 //     distribution of distances from the free cells to the AP. The search covers 0..3000 m, so an
 //     AP far from the prior (a 450 m one) is found; one more than `mismatch_m` from the prior is
-//     marked as a gross mismatch (re-initialised from the data). If enough of the collected ranges
-//     came while the filter already had confident fixes (from other keys), the initial offset is
-//     instead the maximum-likelihood one given those fixes, searched within 150 m of the ranges'
-//     median of range minus distance (which a 450 m AP's ranges also point to): the floor
-//     mixture is only for the very start, and only for keys heard from many APs (a few APs the
-//     walk stays near, or far from, would bias it). A new offset is uncertain: its ranges'
-//     likelihoods are widened by its sd (30 m after a floor initialisation, 10 m after one from
-//     fixes), which shrinks as learning's steps get small, so a wrong start cannot drag the filter
-//     while the other keys correct it.
+//     marked as a gross mismatch (re-initialised from the data). That mixture gives each range a
+//     place of its own, while a walk keeps to part of the floor, so a one-sided floor start is
+//     then made jointly: every one-sided key heard in the last `joint_epochs` epochs is estimated
+//     with it, each epoch's ranges (of every key) from one place of a 4 m lattice of the free
+//     floor. The likelihood is the product over epochs of the mean over places of the product of
+//     the epoch's densities, under the one-sided model with its spread held at sigma0 for every
+//     distance: with a spread that grows with the distance, the mean over places favours places
+//     near the APs (shorter distances: offsets too high). It is maximised by coordinate ascent,
+//     all offsets moved together first, since one-sided offsets are confounded in that direction,
+//     and made again every 20 epochs for `joint_epochs` epochs after the first floor start, for
+//     the keys started in them. If enough of the collected ranges came while the filter already
+//     had confident fixes (from other keys), the initial offset is instead the maximum-likelihood
+//     one given those fixes, searched within 150 m of the ranges' median of range minus distance
+//     (which a 450 m AP's ranges also point to): the floor is only for the very start, and only
+//     for keys heard from many APs (a few APs the walk stays near, or far from, would bias it). A
+//     new offset is uncertain: its ranges' likelihoods are widened by its sd (30 m after a floor
+//     initialisation, 10 m after one from fixes), which shrinks as learning's steps get small, so a
+//     wrong start cannot drag the filter while the other keys correct it.
 //  2. Learning (EM with the filter's own estimate as the truth): every range that arrives while the
 //     previous fix is confident becomes a (range, estimated distance) sample; every `refit_every`
 //     samples the key's offset moves towards the maximum-likelihood offset of its recent samples
@@ -32,6 +41,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -69,6 +79,8 @@ struct SelfCalibrationOptions {
   double fix_init_sd_m = 10.0;
   double min_sd_m = 0.5;
   bool refine_site_offsets = false;  // the site's offsets are a survey's: keep them
+  // Epochs a joint floor start looks back on, and for which it is repeated (0: each key alone).
+  size_t joint_epochs = 240;
 
   Result<void> Validate() const;
 };
@@ -133,7 +145,7 @@ class SelfCalibrator {
  public:
   // `one_sided` and `two_sided` must outlive the calibrator.
   SelfCalibrator(const Site& site, const GridMap& map, const SelfCalibrationOptions& options,
-                 const ObservationModel& one_sided, const ObservationModel& two_sided);
+                 const OneSidedModel& one_sided, const ObservationModel& two_sided);
 
   struct OffsetInUse {
     double offset_m = 0.0;
@@ -194,6 +206,13 @@ class SelfCalibrator {
     bool floor_checked = false;
     bool from_site = false;  // the site gave it (it may have been refined since)
     std::deque<Sample> first_ranges;
+    bool joint = false;  // started from the floor while joint starts are made: takes them
+  };
+  // A one-sided range of a recent epoch, with or without an offset yet.
+  struct EpochRange {
+    OffsetKey key;
+    int32_t ap_index;
+    double measured_m;
   };
   struct InitialEstimate {
     double offset_m;
@@ -226,16 +245,42 @@ class SelfCalibrator {
   double RefitReachM() const;
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);
+  // The maximum-likelihood offset of `ranges` under their floor mixtures.
+  double FloorMixtureEstimate(RangingMode mode, const std::deque<Sample>& ranges);
+  // The joint floor start over the recent epochs: the offsets of the keys it moves (those with
+  // enough recent ranges that are starting, `starting`, or were started jointly; the others
+  // stay), from `starting_m` for the key starting and the keys' offsets or floor mixtures.
+  std::map<OffsetKey, double> JointOffsets(const OffsetKey* starting, double starting_m);
+  bool JointStartsOpen() const;
+  void RecordEpoch(const std::vector<ObservedRange>& ranges);
+  void RepeatJointStart();
+  // Gives the jointly started keys (bar `starting`, which is being adopted) their joint offsets.
+  void TakeJointOffsets(const std::map<OffsetKey, double>& joint, const OffsetKey* starting);
+  void BuildFitTable();
+  // product[q] *= the constant-spread density of a corrected range from `ap_index` at places[q].
+  void MultiplyFit(int ap_index, double corrected_m, std::span<const uint32_t> places,
+                   std::span<double> product) const;
 
   const GridMap* map_;
   SelfCalibrationOptions options_;
-  const ObservationModel* one_sided_;
+  const OneSidedModel* one_sided_;
   const ObservationModel* two_sided_;
   std::vector<Eigen::Vector3d> ap_positions_m_;  // absolute
   std::map<OffsetKey, KeyState> keys_;
   std::map<std::pair<int, RangingMode>, std::vector<float>> mixtures_;
   std::vector<StaleOffset> stale_offsets_;
-  double now_s_ = 0.0;  // of the epoch being observed
+  // The joint floor start's: the recent epochs' one-sided ranges, the epochs observed and the one
+  // of the first floor start (0: none yet), the free floor's lattice, and the one-sided density
+  // of constant spread: [corrected range step][distance bin], and off that table.
+  std::deque<std::vector<EpochRange>> recent_epochs_;
+  uint64_t epochs_ = 0;
+  uint64_t first_floor_start_epoch_ = 0;
+  std::vector<Eigen::Vector3d> lattice_m_;
+  size_t distance_bins_ = 0;
+  std::vector<float> fit_table_;
+  float fit_floor_ = 0.0f;
+  std::vector<std::vector<uint32_t>> lattice_bins_;  // per AP, per lattice place
+  double now_s_ = 0.0;                               // of the epoch being observed
   std::vector<OffsetChange> changes_;
 };
 

@@ -186,6 +186,8 @@ void AddCalibrationKeys(std::vector<Key>& k) {
                                  [s](Config& c) -> size_t& { return s(c).floor_init_min_aps; }));
   k.push_back(IntegerKey<size_t>("Calibration", "FloorInitPatience", 1, 1000,
                                  [s](Config& c) -> size_t& { return s(c).floor_init_patience; }));
+  k.push_back(IntegerKey<size_t>("Calibration", "JointStartEpochs", 0, 100'000,
+                                 [s](Config& c) -> size_t& { return s(c).joint_epochs; }));
   k.push_back(DoubleKey("Calibration", "MismatchMeters", 1.0, 3000.0,
                         [s](Config& c) -> double& { return s(c).mismatch_m; }));
   k.push_back(DoubleKey("Calibration", "MaxFixAccuracyMeters", 0.1, 1000.0,

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "tests/core/test_sites.h"
@@ -67,6 +68,19 @@ class SelfCalibrationTest : public ::testing::Test {
     }
   }
 
+  // Epoch `e` of a walk in one corner of the floor that hears only the main APs within 30 m,
+  // without any fix.
+  void FeedCorner(SelfCalibrator& calibrator, int e, double offset_m) {
+    const Eigen::Vector2d device(std::uniform_real_distribution<>(2, 14)(random_),
+                                 std::uniform_real_distribution<>(2, 10)(random_));
+    std::vector<ObservedRange> ranges;
+    for (int ap = 0; ap < 8; ++ap) {
+      const double distance_m = (site_.aps[ap].position.head<2>() - device).norm();
+      if (distance_m < 30.0) ranges.push_back({kMain, ap, Range(ap, device, offset_m)});
+    }
+    calibrator.Observe(0.25 * e, ranges, std::nullopt);
+  }
+
   Site site_;
   GridMap map_;
   OneSidedModel one_sided_;
@@ -87,6 +101,53 @@ TEST_F(SelfCalibrationTest, AOneSidedKeyWaitsThenInitialisesWithoutAnyPosition) 
   ASSERT_EQ(learned.size(), 1u);
   EXPECT_EQ(learned[0].source, OffsetSource::kInitialised);
   EXPECT_FALSE(learned[0].mismatch);
+}
+
+// Without positions the device could be anywhere on the floor, but a walk keeps to part of it and
+// hears only the APs near it. Taking each range with a place of its own puts the offset far off;
+// with each epoch's ranges from one place, near the truth.
+TEST_F(SelfCalibrationTest, AWalkInOneCornerStartsNearTheTruthFromWholeEpochs) {
+  SelfCalibrationOptions alone;
+  alone.joint_epochs = 0;
+  for (int seed = 1; seed <= 6; ++seed) {
+    double error_m[2];
+    for (const bool joint : {true, false}) {
+      random_.seed(seed);
+      SelfCalibrator calibrator(site_, map_, joint ? SelfCalibrationOptions{} : alone, one_sided_,
+                                two_sided_);
+      for (int e = 0; e < 40; ++e) FeedCorner(calibrator, e, 2612.0);
+      const auto offset = calibrator.Offset(kMain);
+      ASSERT_TRUE(offset.has_value());
+      error_m[joint] = std::fabs(offset->offset_m - 2612.0);
+    }
+    // Measured: within 1.8 m jointly, 3.2-7.8 m off alone.
+    EXPECT_LT(error_m[true], 2.5) << "seed " << seed;
+    EXPECT_LT(error_m[true], error_m[false]) << "seed " << seed;
+  }
+}
+
+// The joint start is made again every 20 epochs for the 240 after the first, then no more.
+TEST_F(SelfCalibrationTest, AJointStartIsRepeatedForItsEpochsThenStops) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  std::vector<OffsetChange> changes;
+  for (int e = 0; e < 400; ++e) {
+    FeedCorner(calibrator, e, 2612.0);
+    for (OffsetChange& change : calibrator.TakeChanges()) changes.push_back(change);
+  }
+  ASSERT_FALSE(changes.empty());
+  ASSERT_TRUE(changes.front().first);
+  const double first_s = changes.front().t_s;
+  size_t repeats = 0;
+  for (size_t i = 1; i < changes.size(); ++i) {
+    EXPECT_FALSE(changes[i].first);
+    // Without fixes nothing is refitted: every later change is a repeat, on the 20-epoch beat.
+    const double epochs = (changes[i].t_s - first_s) / 0.25;
+    EXPECT_NEAR(std::fmod(epochs + 0.5, 20.0), 0.5, 1e-6) << changes[i].t_s;
+    EXPECT_LE(epochs, 240.5);
+    ++repeats;
+  }
+  EXPECT_GT(repeats, 2u);
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 3.0);
 }
 
 TEST_F(SelfCalibrationTest, EveryChangeOfAnOffsetIsTakenOnceAndInOrder) {
