@@ -36,6 +36,9 @@ constexpr double kNllMarginM = 5.0;
 // repeated; which places a key's scan skips (where the other keys' densities are below this part
 // of the epoch's best); and every how many epochs the common move reads.
 constexpr double kJointLatticeM = 4.0;
+// A floor so large that 4 m would give more places than this gets a coarser lattice: an estimate's
+// cost grows with the places (891 at the hotel took 0.17 s).
+constexpr double kJointMostPlaces = 2000.0;
 constexpr double kJointReachM[] = {60.0, 10.0, 4.0};
 constexpr size_t kJointMinRanges = 20;
 constexpr uint64_t kJointEveryEpochs = 20;
@@ -98,7 +101,9 @@ SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
                                  site.AbsoluteZ(ap.level, ap.position.z()));
   }
   if (options_.enabled && options_.joint_epochs > 0) {
-    lattice_m_ = FreeFloorLattice(map, kJointLatticeM);
+    const double free_m2 = static_cast<double>(map.free_count()) * map.cell_m() * map.cell_m();
+    lattice_m_ =
+        FreeFloorLattice(map, std::max(kJointLatticeM, std::sqrt(free_m2 / kJointMostPlaces)));
     double farthest_m = 0.0;
     for (const Eigen::Vector3d& ap : ap_positions_m_) {
       for (const Eigen::Vector3d& place : lattice_m_) {
@@ -272,7 +277,12 @@ bool SelfCalibrator::JointStartsOpen() const {
 void SelfCalibrator::RecordEpoch(const std::vector<ObservedRange>& ranges) {
   ++epochs_;
   if (!JointStartsOpen()) {
-    std::deque<std::vector<EpochRange>>().swap(recent_epochs_);
+    if (!lattice_m_.empty()) {  // closed for good: what only joint starts need goes
+      std::deque<std::vector<EpochRange>>().swap(recent_epochs_);
+      std::vector<Eigen::Vector3d>().swap(lattice_m_);
+      std::vector<std::vector<uint32_t>>().swap(lattice_bins_);
+      std::vector<float>().swap(fit_table_);
+    }
     return;
   }
   std::vector<EpochRange>& epoch = recent_epochs_.emplace_back();
