@@ -36,14 +36,14 @@ constexpr double kNllMarginM = 5.0;
 // repeated; which places a key's scan skips (where the other keys' densities are below this part
 // of the epoch's best); and every how many epochs the common move reads.
 constexpr double kJointLatticeM = 4.0;
-// A floor so large that 4 m would give more places than this gets a coarser lattice: an estimate's
-// cost grows with the places (891 at the hotel took 0.17 s).
-constexpr double kJointMostPlaces = 2000.0;
 constexpr double kJointReachM[] = {60.0, 10.0, 4.0};
 constexpr size_t kJointMinRanges = 20;
 constexpr uint64_t kJointEveryEpochs = 20;
 constexpr double kJointPlaceCutoff = 1e-4;
 constexpr size_t kJointCommonStride = 4;
+// A floor so large that 4 m would give more places than this gets a coarser lattice: an estimate's
+// cost grows with the places (891 at the hotel took 0.17 s).
+constexpr double kJointMostPlaces = 2000.0;
 
 }  // namespace
 
