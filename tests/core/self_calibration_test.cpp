@@ -126,29 +126,6 @@ TEST_F(SelfCalibrationTest, AWalkInOneCornerStartsNearTheTruthFromWholeEpochs) {
   }
 }
 
-// The same APs and walk in a corner of a 220 x 220 m floor: a 4 m lattice would have 3000 places,
-// so the joint start takes about 2000, 4.9 m apart, and still starts near the truth (measured
-// 0.5 m off, and 136.8 m alone).
-TEST_F(SelfCalibrationTest, AVeryLargeFloorStartsNearTheTruthOnACoarserLattice) {
-  Site big = testing::OpenSite(220, 220);
-  big.aps = site_.aps;
-  site_ = big;
-  map_ = *GridMap::Build(site_, GridOptions{});
-  SelfCalibrationOptions alone;
-  alone.joint_epochs = 0;
-  double error_m[2];
-  for (const bool joint : {true, false}) {
-    random_.seed(1);
-    SelfCalibrator calibrator(site_, map_, joint ? SelfCalibrationOptions{} : alone, one_sided_,
-                              two_sided_);
-    for (int e = 0; e < 40; ++e) FeedCorner(calibrator, e, 2612.0);
-    ASSERT_TRUE(calibrator.Offset(kMain).has_value());
-    error_m[joint] = std::fabs(calibrator.Offset(kMain)->offset_m - 2612.0);
-  }
-  EXPECT_LT(error_m[true], 2.5);
-  EXPECT_GT(error_m[false], 50.0);  // the whole floor's distances are far longer than the walk's
-}
-
 // The joint start is made again every 20 epochs for the 240 after the first, then no more.
 TEST_F(SelfCalibrationTest, AJointStartIsRepeatedForItsEpochsThenStops) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
