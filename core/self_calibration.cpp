@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <iterator>
 #include <numeric>
 #include <span>
 #include <utility>
@@ -32,11 +34,14 @@ constexpr double kNllStepM = 0.25;
 constexpr double kNllMarginM = 5.0;
 
 // The joint floor start: its lattice of places; how far each round searches (the first twice a
-// floor start's doubt); how many recent ranges a key needs to take part; how often it is
-// repeated; which places a key's scan skips (where the other keys' densities are below this part
-// of the epoch's best); and every how many epochs the common move reads.
+// floor start's doubt, or the floor's farthest distance if that is more), in how many steps a
+// round's first scan goes, and the finest step; how many recent ranges a key needs to take part;
+// how often it is repeated; which places a key's scan skips (where the other keys' densities are
+// below this part of the epoch's best); and every how many epochs the common move reads.
 constexpr double kJointLatticeM = 4.0;
 constexpr double kJointReachM[] = {60.0, 10.0, 4.0};
+constexpr double kJointScanSteps = 60.0;
+constexpr double kJointFinestStepM = 0.5;
 constexpr size_t kJointMinRanges = 20;
 constexpr uint64_t kJointEveryEpochs = 20;
 constexpr double kJointPlaceCutoff = 1e-4;
@@ -44,6 +49,24 @@ constexpr size_t kJointCommonStride = 4;
 // A floor so large that 4 m would give more places than this gets a coarser lattice: an estimate's
 // cost grows with the places (891 at the hotel took 0.17 s).
 constexpr double kJointMostPlaces = 2000.0;
+
+// The least of f within `reach_m` of `centre_m`: a scan in kJointScanSteps steps (of 2 m at the
+// least), then scans a quarter as coarse around the best point, and a golden-section search at the
+// finest step. Only the last needs MinimizeScan's search; before it a scan is enough.
+double CoarseToFineScan(const std::function<double(double)>& f, double centre_m, double reach_m) {
+  double step_m = std::max(4.0 * kJointFinestStepM, 2.0 * reach_m / kJointScanSteps);
+  double low_m = centre_m - reach_m, high_m = centre_m + reach_m;
+  for (;;) {
+    const double finer_m = std::max(kJointFinestStepM, 0.25 * step_m);
+    if (step_m <= kJointFinestStepM) return MinimizeScan(f, low_m, high_m, step_m);
+    double best_m = low_m, best = f(low_m);
+    for (double x_m = low_m + step_m; x_m <= high_m; x_m += step_m) {
+      if (const double value = f(x_m); value < best) best_m = x_m, best = value;
+    }
+    low_m = best_m - step_m, high_m = best_m + step_m;
+    step_m = finer_m;
+  }
+}
 
 }  // namespace
 
@@ -110,6 +133,7 @@ SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
         farthest_m = std::max(farthest_m, (place - ap).norm());
       }
     }
+    farthest_m_ = farthest_m;
     distance_bins_ = static_cast<size_t>(std::lround(farthest_m / kDistanceBinM)) + 1;
     for (const Eigen::Vector3d& ap : ap_positions_m_) {
       std::vector<uint32_t>& bins = lattice_bins_.emplace_back();
@@ -398,7 +422,9 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
   auto mean_nll = [&](double sum) {
     return -std::log(std::max(sum / static_cast<double>(places), 1e-300));
   };
-  for (double reach_m : kJointReachM) {
+  for (size_t round = 0; round < std::size(kJointReachM); ++round) {
+    const double reach_m =
+        round == 0 ? std::max(kJointReachM[0], farthest_m_) : kJointReachM[round];
     auto common = [&](double shift_m) {
       double total = 0.0;
       for (size_t e = 0; e < epochs.size(); e += kJointCommonStride) {
@@ -414,8 +440,7 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
       }
       return total;
     };
-    const double coarse = MinimizeScan(common, -reach_m, reach_m, 2.0);
-    const double shift_m = MinimizeScan(common, coarse - 2.0, coarse + 2.0, 0.5);
+    const double shift_m = CoarseToFineScan(common, 0.0, reach_m);
     for (size_t j = 0; j < keys.size(); ++j) {
       if (moved[j]) offsets[j] += shift_m;
     }
@@ -464,9 +489,7 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
         }
         return total;
       };
-      const double key_coarse =
-          MinimizeScan(alone, offsets[j] - reach_m, offsets[j] + reach_m, 2.0);
-      offsets[j] = MinimizeScan(alone, key_coarse - 2.0, key_coarse + 2.0, 0.5);
+      offsets[j] = CoarseToFineScan(alone, offsets[j], reach_m);
     }
   }
   std::map<OffsetKey, double> joint;

@@ -18,16 +18,17 @@
 //     spread held at sigma0 for every distance: with a spread that grows with the distance, the
 //     mean over places favours places near the APs (shorter distances: offsets too high). It is
 //     maximised by coordinate ascent, all offsets moved together first, since one-sided offsets are
-//     confounded in that direction, and made again every 20 epochs for `joint_epochs` epochs after
-//     the first floor start, for the keys started in them. If enough of the collected ranges came
-//     while the filter already had confident fixes (from other keys), the initial offset is instead
-//     the maximum-likelihood one given those fixes, searched within 150 m of the ranges' median of
-//     range minus distance (which a 450 m AP's ranges also point to): the floor is only for the
-//     very start, and only for keys heard from many APs (a few APs the walk stays near, or far
-//     from, would bias it). A new offset is uncertain: its ranges' likelihoods are widened by its
-//     sd (30 m after a floor initialisation, 10 m after one from fixes), which shrinks as
-//     learning's steps get small, so a wrong start cannot drag the filter while the other keys
-//     correct it.
+//     confounded in that direction, the first round as far as the floor's farthest distance from
+//     an AP (as far as the floor mixture can be off), and made again every 20 epochs for
+//     `joint_epochs` epochs after the first floor start, for the keys started in them. If enough of
+//     the collected ranges came while the filter already had confident fixes (from other keys), the
+//     initial offset is instead the maximum-likelihood one given those fixes, searched within 150 m
+//     of the ranges' median of range minus distance (which a 450 m AP's ranges also point to): the
+//     floor is only for the very start, and only for keys heard from many APs (a few APs the walk
+//     stays near, or far from, would bias it). A new offset is uncertain: its ranges' likelihoods
+//     are widened by its sd (30 m after a floor initialisation, 10 m after one from fixes), which
+//     shrinks as learning's steps get small, so a wrong start cannot drag the filter while the
+//     other keys correct it.
 //  2. Learning (EM with the filter's own estimate as the truth): every range that arrives while the
 //     previous fix is confident becomes a (range, estimated distance) sample; every `refit_every`
 //     samples the key's offset moves towards the maximum-likelihood offset of its recent samples
@@ -277,6 +278,7 @@ class SelfCalibrator {
   uint64_t epochs_ = 0;
   uint64_t first_floor_start_epoch_ = 0;
   std::vector<Eigen::Vector3d> lattice_m_;
+  double farthest_m_ = 0.0;  // from an AP to a place of the lattice
   size_t distance_bins_ = 0;
   std::vector<float> fit_table_;
   float fit_floor_ = 0.0f;

@@ -126,6 +126,30 @@ TEST_F(SelfCalibrationTest, AWalkInOneCornerStartsNearTheTruthFromWholeEpochs) {
   }
 }
 
+// The same APs and walk in a corner of floors so large that the floor mixture is far off (137 m
+// on the 220 m floor, measured alone): the first round searches as far as the floor's farthest
+// distance, so the first joint start is already near the truth (a search within 60 m started
+// 90-92 m off on these seeds at 220 m, and 173-197 m at 320 m). Both floors' 4 m lattices would
+// have more than 2000 places, so their lattices are coarser.
+TEST_F(SelfCalibrationTest, AVeryLargeFloorStartsNearTheTruthAtOnce) {
+  const std::vector<SiteAp> aps = site_.aps;
+  for (const int side_m : {220, 320}) {
+    site_ = testing::OpenSite(side_m, side_m);
+    site_.aps = aps;
+    map_ = *GridMap::Build(site_, GridOptions{});
+    for (int seed = 1; seed <= 2; ++seed) {
+      random_.seed(seed);
+      SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+      int e = 0;
+      while (!calibrator.Offset(kMain) && e < 40) FeedCorner(calibrator, e++, 2612.0);
+      ASSERT_TRUE(calibrator.Offset(kMain).has_value()) << side_m << " m, seed " << seed;
+      // Measured within 2.4 m at the first start.
+      EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 3.5)
+          << side_m << " m, seed " << seed << ", epoch " << e;
+    }
+  }
+}
+
 // The joint start is made again every 20 epochs for the 240 after the first, then no more.
 TEST_F(SelfCalibrationTest, AJointStartIsRepeatedForItsEpochsThenStops) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
