@@ -285,6 +285,13 @@ void SelfCalibrator::Initialise(KeyState& state) {
       state.joint = true;
     }
     TakeJointOffsets(joint, &state.learned.key);
+  } else if (!estimate->from_fixes && state.learned.key.mode == RangingMode::kOneSided &&
+             !lattice_m_.empty()) {
+    // A key first heard after the joint starts: from whole epochs too, but with every other key
+    // held, since moving them all again drifts (BENCHMARKS, the hotel's walk 2).
+    const std::map<OffsetKey, double> joint =
+        JointOffsets(&state.learned.key, estimate->offset_m, /*hold_others=*/true);
+    if (auto it = joint.find(state.learned.key); it != joint.end()) estimate->offset_m = it->second;
   }
   Adopt(state, *estimate, state.samples.size());
   NoteChange(state, true, estimate->from_fixes);
@@ -300,15 +307,9 @@ bool SelfCalibrator::JointStartsOpen() const {
 
 void SelfCalibrator::RecordEpoch(const std::vector<ObservedRange>& ranges) {
   ++epochs_;
-  if (!JointStartsOpen()) {
-    if (!lattice_m_.empty()) {  // closed for good: what only joint starts need goes
-      std::deque<std::vector<EpochRange>>().swap(recent_epochs_);
-      std::vector<Eigen::Vector3d>().swap(lattice_m_);
-      std::vector<std::vector<uint32_t>>().swap(lattice_bins_);
-      std::vector<float>().swap(fit_table_);
-    }
-    return;
-  }
+  if (lattice_m_.empty()) return;
+  // The density table is the most of the joint starts' memory: each late start builds it again.
+  if (!JointStartsOpen()) std::vector<float>().swap(fit_table_);
   std::vector<EpochRange>& epoch = recent_epochs_.emplace_back();
   for (const ObservedRange& range : ranges) {
     if (range.key.mode == RangingMode::kOneSided) {
@@ -373,7 +374,7 @@ void SelfCalibrator::MultiplyFit(int ap_index, double corrected_m, std::span<con
 }
 
 std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starting,
-                                                         double starting_m) {
+                                                         double starting_m, bool hold_others) {
   if (fit_table_.empty()) BuildFitTable();
   // The keys with enough recent ranges: moved (starting, still collecting, or started jointly)
   // or held at their offsets.
@@ -392,9 +393,10 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
     if (ranges.size() < kJointMinRanges && !is_starting) continue;
     auto it = keys_.find(key);
     const bool usable = !is_starting && it != keys_.end() && it->second.usable;
+    if (hold_others && !is_starting && !usable) continue;  // nothing to hold it at
     index[key] = keys.size();
     keys.push_back(key);
-    moved.push_back(!usable || it->second.joint);
+    moved.push_back(is_starting || (!hold_others && (!usable || it->second.joint)));
     offsets.push_back(is_starting ? starting_m
                       : usable    ? it->second.learned.offset_m
                                   : FloorMixtureEstimate(RangingMode::kOneSided, ranges));

@@ -20,7 +20,8 @@
 //     maximised by coordinate ascent, all offsets moved together first, since one-sided offsets are
 //     confounded in that direction, the first round as far as the floor's farthest distance from
 //     an AP (as far as the floor mixture can be off), and made again every 20 epochs for
-//     `joint_epochs` epochs after the first floor start, for the keys started in them. If enough of
+//     `joint_epochs` epochs after the first floor start, for the keys started in them. A key
+//     first heard later starts from whole epochs too, with the others held. If enough of
 //     the collected ranges came while the filter already had confident fixes (from other keys), the
 //     initial offset is instead the maximum-likelihood one given those fixes, searched within 150 m
 //     of the ranges' median of range minus distance (which a 450 m AP's ranges also point to): the
@@ -251,8 +252,10 @@ class SelfCalibrator {
   double FloorMixtureEstimate(RangingMode mode, const std::deque<Sample>& ranges);
   // The joint floor start over the recent epochs: the offsets of the keys it moves (those with
   // enough recent ranges that are starting, `starting`, or were started jointly; the others
-  // stay), from `starting_m` for the key starting and the keys' offsets or floor mixtures.
-  std::map<OffsetKey, double> JointOffsets(const OffsetKey* starting, double starting_m);
+  // stay), from `starting_m` for the key starting and the keys' offsets or floor mixtures. With
+  // `hold_others`, only `starting` moves, against the keys that have offsets.
+  std::map<OffsetKey, double> JointOffsets(const OffsetKey* starting, double starting_m,
+                                           bool hold_others = false);
   bool JointStartsOpen() const;
   void RecordEpoch(const std::vector<ObservedRange>& ranges);
   void RepeatJointStart();

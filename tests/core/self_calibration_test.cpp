@@ -28,6 +28,7 @@ Site StoreSite() {
 
 const OffsetKey kMain{*ParseOui("a0:00:00"), SubBand::k5gLow, RangingMode::kOneSided};
 const OffsetKey kOdd{*ParseOui("d0:00:00"), SubBand::k5gLow, RangingMode::kOneSided};
+const OffsetKey kLate{*ParseOui("a0:00:00"), SubBand::k2g4, RangingMode::kOneSided};
 
 class SelfCalibrationTest : public ::testing::Test {
  protected:
@@ -69,14 +70,17 @@ class SelfCalibrationTest : public ::testing::Test {
   }
 
   // Epoch `e` of a walk in one corner of the floor that hears only the main APs within 30 m,
-  // without any fix.
-  void FeedCorner(SelfCalibrator& calibrator, int e, double offset_m) {
+  // without any fix: a range of kMain from each, and with `late_m`, one of kLate too.
+  void FeedCorner(SelfCalibrator& calibrator, int e, double offset_m,
+                  std::optional<double> late_m = std::nullopt) {
     const Eigen::Vector2d device(std::uniform_real_distribution<>(2, 14)(random_),
                                  std::uniform_real_distribution<>(2, 10)(random_));
     std::vector<ObservedRange> ranges;
     for (int ap = 0; ap < 8; ++ap) {
       const double distance_m = (site_.aps[ap].position.head<2>() - device).norm();
-      if (distance_m < 30.0) ranges.push_back({kMain, ap, Range(ap, device, offset_m)});
+      if (distance_m >= 30.0) continue;
+      ranges.push_back({kMain, ap, Range(ap, device, offset_m)});
+      if (late_m) ranges.push_back({kLate, ap, Range(ap, device, *late_m)});
     }
     calibrator.Observe(0.25 * e, ranges, std::nullopt);
   }
@@ -147,6 +151,31 @@ TEST_F(SelfCalibrationTest, AVeryLargeFloorStartsNearTheTruthAtOnce) {
       EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 3.5)
           << side_m << " m, seed " << seed << ", epoch " << e;
     }
+  }
+}
+
+// A key first heard after the joint starts' epochs (kMain's started at about epoch 12, so with
+// 60 they end at about 72) starts from whole epochs too, against kMain held at its offset, on a
+// floor where its mixture alone is far off.
+TEST_F(SelfCalibrationTest, AKeyFirstHeardAfterTheJointStartsStartsFromWholeEpochs) {
+  const std::vector<SiteAp> aps = site_.aps;
+  site_ = testing::OpenSite(120, 120);
+  site_.aps = aps;
+  map_ = *GridMap::Build(site_, GridOptions{});
+  SelfCalibrationOptions options;
+  options.joint_epochs = 60;
+  for (int seed = 1; seed <= 3; ++seed) {
+    random_.seed(seed);
+    SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+    int e = 0;
+    for (; e < 100; ++e) FeedCorner(calibrator, e, 2612.0);
+    ASSERT_TRUE(calibrator.Offset(kMain).has_value());
+    const double main_m = calibrator.Offset(kMain)->offset_m;
+    while (!calibrator.Offset(kLate) && e < 200) FeedCorner(calibrator, e++, 2612.0, 2520.0);
+    ASSERT_TRUE(calibrator.Offset(kLate).has_value()) << "seed " << seed;
+    // Measured within 2.8 m (its floor mixture alone: 65-68 m off).
+    EXPECT_NEAR(calibrator.Offset(kLate)->offset_m, 2520.0, 4.0) << "seed " << seed;
+    EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, main_m) << "seed " << seed;
   }
 }
 
