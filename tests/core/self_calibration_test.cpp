@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "tests/core/test_sites.h"
@@ -147,7 +148,7 @@ TEST_F(SelfCalibrationTest, AVeryLargeFloorStartsNearTheTruthAtOnce) {
       int e = 0;
       while (!calibrator.Offset(kMain) && e < 40) FeedCorner(calibrator, e++, 2612.0);
       ASSERT_TRUE(calibrator.Offset(kMain).has_value()) << side_m << " m, seed " << seed;
-      // Measured within 2.4 m at the first start.
+      // Measured within 2.1 m at the first start.
       EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 3.5)
           << side_m << " m, seed " << seed << ", epoch " << e;
     }
