@@ -442,9 +442,12 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
       }
       return total;
     };
-    const double shift_m = CoarseToFineScan(common, 0.0, reach_m);
-    for (size_t j = 0; j < keys.size(); ++j) {
-      if (moved[j]) offsets[j] += shift_m;
+    // One key moving alone needs no common move: its own scan is the same search, on every epoch.
+    if (std::count(moved.begin(), moved.end(), true) > 1) {
+      const double shift_m = CoarseToFineScan(common, 0.0, reach_m);
+      for (size_t j = 0; j < keys.size(); ++j) {
+        if (moved[j]) offsets[j] += shift_m;
+      }
     }
     for (size_t j = 0; j < keys.size(); ++j) {
       if (!moved[j]) continue;
