@@ -47,7 +47,7 @@ constexpr uint64_t kJointEveryEpochs = 20;
 constexpr double kJointPlaceCutoff = 1e-4;
 constexpr size_t kJointCommonStride = 4;
 // A floor so large that 4 m would give more places than this gets a coarser lattice: an estimate's
-// cost grows with the places (891 at the hotel took 0.17 s).
+// cost grows with the places (the hotel has 891).
 constexpr double kJointMostPlaces = 2000.0;
 
 // The least of f within `reach_m` of `centre_m`: a scan in kJointScanSteps steps (of 2 m at the
@@ -277,21 +277,18 @@ void SelfCalibrator::Initialise(KeyState& state) {
   std::optional<InitialEstimate> estimate = EstimateInitial(state.learned.key.mode, state.samples);
   if (!estimate) return;
   if (!estimate->from_fixes && state.learned.key.mode == RangingMode::kOneSided &&
-      JointStartsOpen()) {
-    if (first_floor_start_epoch_ == 0) first_floor_start_epoch_ = epochs_;
-    const std::map<OffsetKey, double> joint = JointOffsets(&state.learned.key, estimate->offset_m);
+      !lattice_m_.empty()) {
+    // A key first heard after the joint starts starts from whole epochs too, but with every other
+    // key held, since moving them all again drifts (BENCHMARKS, the hotel's walk 2).
+    const bool open = JointStartsOpen();
+    if (open && first_floor_start_epoch_ == 0) first_floor_start_epoch_ = epochs_;
+    const std::map<OffsetKey, double> joint =
+        JointOffsets(&state.learned.key, estimate->offset_m, /*hold_others=*/!open);
     if (auto it = joint.find(state.learned.key); it != joint.end()) {
       estimate->offset_m = it->second;
-      state.joint = true;
+      state.joint = open;
     }
-    TakeJointOffsets(joint, &state.learned.key);
-  } else if (!estimate->from_fixes && state.learned.key.mode == RangingMode::kOneSided &&
-             !lattice_m_.empty()) {
-    // A key first heard after the joint starts: from whole epochs too, but with every other key
-    // held, since moving them all again drifts (BENCHMARKS, the hotel's walk 2).
-    const std::map<OffsetKey, double> joint =
-        JointOffsets(&state.learned.key, estimate->offset_m, /*hold_others=*/true);
-    if (auto it = joint.find(state.learned.key); it != joint.end()) estimate->offset_m = it->second;
+    if (open) TakeJointOffsets(joint, &state.learned.key);
   }
   Adopt(state, *estimate, state.samples.size());
   NoteChange(state, true, estimate->from_fixes);
