@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/band.h"
+#include "core/calibration.h"
 #include "core/nelder_mead.h"
 #include "core/ranging.h"
 
@@ -27,6 +28,11 @@ constexpr double kOneSidedSearchLowM = 0.0, kOneSidedSearchHighM = 3000.0;
 constexpr double kTwoSidedSearchLowM = -10.0, kTwoSidedSearchHighM = 10.0;
 // An initialisation from fixes searches this far either side of the ranges' median excess.
 constexpr double kFixInitWindowM = 150.0;
+// A check from fixes needs this many clusters (one AP near one place) to be surer than one from
+// the floor: a device standing still hears a small vendor's APs as one or two clusters, whose
+// position-dependent error alone put fresh estimates 20-47 m from the true offset (BENCHMARKS,
+// "Stale state files").
+constexpr size_t kMinFixClusters = 3;
 
 // The refit's likelihood table: its step, and how far it reaches beyond a refit's search so the
 // offset can move a while before the table has to move with it.
@@ -202,6 +208,26 @@ const std::vector<float>& SelfCalibrator::FloorMixture(int ap_index, RangingMode
   return mixture;
 }
 
+// Per AP, runs of distances each within kClusterCellM of its run's nearest. A device that stays put
+// is one cluster per AP however its fixes jitter; one that walks round an AP at one distance is one
+// too, which errs on the side of doubt.
+size_t SelfCalibrator::FixClusters(const std::deque<Sample>& samples) {
+  std::vector<std::pair<int32_t, float>> ap_distances;
+  for (const Sample& sample : samples) {
+    if (sample.distance_m >= 0.0f) ap_distances.emplace_back(sample.ap_index, sample.distance_m);
+  }
+  std::sort(ap_distances.begin(), ap_distances.end());
+  size_t clusters = 0;
+  for (size_t i = 0, run = 0; i < ap_distances.size(); ++i) {
+    if (i == 0 || ap_distances[i].first != ap_distances[run].first ||
+        ap_distances[i].second - ap_distances[run].second >= kClusterCellM) {
+      ++clusters;
+      run = i;
+    }
+  }
+  return clusters;
+}
+
 std::optional<SelfCalibrator::InitialEstimate> SelfCalibrator::EstimateInitial(
     RangingMode mode, const std::deque<Sample>& samples) {
   const bool one_sided = mode == RangingMode::kOneSided;
@@ -245,9 +271,10 @@ std::optional<SelfCalibrator::InitialEstimate> SelfCalibrator::EstimateInitial(
         low, low + kScanStepM * std::floor((*middle - kFixInitWindowM - low) / kScanStepM));
     const double scan_high = std::min(high, *middle + kFixInitWindowM);
     return InitialEstimate{MinimizeScan(nll, scan_low, std::max(scan_low, scan_high), kScanStepM),
-                           options_.fix_init_sd_m, true};
+                           options_.fix_init_sd_m, true, FixClusters(samples) < kMinFixClusters};
   }
-  return InitialEstimate{FloorMixtureEstimate(mode, samples), options_.floor_init_sd_m, false};
+  return InitialEstimate{FloorMixtureEstimate(mode, samples), options_.floor_init_sd_m, false,
+                         false};
 }
 
 double SelfCalibrator::FloorMixtureEstimate(RangingMode mode, const std::deque<Sample>& samples) {
@@ -529,10 +556,13 @@ void SelfCalibrator::CheckFirstRanges(KeyState& state) {
   const size_t checked = state.first_ranges.size();
   state.first_ranges.clear();
   // An offset stands unless a fresh start would reject it: more than twice that start's own
-  // uncertainty away, which a short start's ranges cannot otherwise resolve.
-  if (std::fabs(estimate->offset_m - state.learned.offset_m) <= 2.0 * estimate->sd_m) {
+  // uncertainty away, which a short start's ranges cannot otherwise resolve. Fixes at too few
+  // places say no more than the floor (a device standing still: BENCHMARKS, "Stale state files"),
+  // and a check from them is followed by another.
+  const double sd_m = estimate->few_places ? options_.floor_init_sd_m : estimate->sd_m;
+  if (std::fabs(estimate->offset_m - state.learned.offset_m) <= 2.0 * sd_m) {
     state.floor_checked = true;
-    state.checking = !estimate->from_fixes;
+    state.checking = !estimate->from_fixes || estimate->few_places;
     if (!state.checking) state.first_ranges.shrink_to_fit();
     return;
   }

@@ -173,7 +173,8 @@ class SelfCalibrator {
   // estimating the offset afresh from them as a first start would; one more than twice that
   // estimate's uncertainty away is stale (the NIC or the AP's firmware changed) and is replaced by
   // the estimate, forgetting the samples it stood for. A check made without fixes (from the
-  // floor, 30 m of doubt) is repeated from fixes once the filter has them (10 m).
+  // floor, 30 m of doubt) is repeated from fixes once the filter has them (10 m), and so is one
+  // from fixes of fewer than three clusters (one AP near one place), which has the floor's doubt.
   void Restore(const std::vector<LearnedOffset>& offsets);
   // The site's one-sided offsets are checked the same way; one found stale is replaced only if
   // the site's offsets are refined (`refine_site_offsets`), else kept and reported.
@@ -221,7 +222,10 @@ class SelfCalibrator {
     double offset_m;
     double sd_m;
     bool from_fixes;  // rather than from the floor
+    bool few_places;  // from fixes, but at too few places to check more closely than the floor
   };
+  // How many clusters of samples with a distance (one AP, near one place) `samples` holds.
+  static size_t FixClusters(const std::deque<Sample>& samples);
   // A first offset from ranges collected without it, or nullopt while it should wait for fixes.
   std::optional<InitialEstimate> EstimateInitial(RangingMode mode,
                                                  const std::deque<Sample>& samples);

@@ -86,6 +86,26 @@ class SelfCalibrationTest : public ::testing::Test {
     calibrator.Observe(0.25 * e, ranges, std::nullopt);
   }
 
+  // Feeds `epochs` epochs of one range of kOdd from a device that stands at `device` (the fix is
+  // the truth): the model's mean, the place's own excess `excess_m`, and 1 m of noise.
+  void FeedStill(SelfCalibrator& calibrator, int epochs, const Eigen::Vector2d& device,
+                 double offset_m, double excess_m, int first = 0) {
+    const double d = (Eigen::Vector3d(device.x(), device.y(), 1.2) - site_.aps[8].position).norm();
+    for (int e = first; e < first + epochs; ++e) {
+      const double range_m = offset_m + OneSidedMean(OneSidedModelParams{}, d) + excess_m +
+                             std::normal_distribution<>(0, 1.0)(random_);
+      calibrator.Observe(0.25 * e, {{kOdd, 8, range_m}}, PriorFix{0.25 * e, device, 1.2, 1.0});
+    }
+  }
+  // The same, walking anywhere on the floor, with the model's noise.
+  void FeedOddWalking(SelfCalibrator& calibrator, int epochs, double offset_m, int first) {
+    for (int e = first; e < first + epochs; ++e) {
+      const Eigen::Vector2d device = AnywhereOnTheFloor();
+      calibrator.Observe(0.25 * e, {{kOdd, 8, Range(8, device, offset_m)}},
+                         PriorFix{0.25 * e, device, 1.2, 1.0});
+    }
+  }
+
   Site site_;
   GridMap map_;
   OneSidedModel one_sided_;
@@ -440,6 +460,39 @@ TEST_F(SelfCalibrationTest, ACheckFromTheFloorIsFollowedByOneFromFixes) {
             "the site's offset of a0:00:00 5g-low one_sided (2637.0 m) is 25.0 m from what its "
             "first 64 ranges say (2612.0 m): kept, since [Calibration] RefineSiteOffsets=no: is "
             "the site file's offset out of date?");
+}
+
+// A device that stands still hears the one AP of a small vendor from one place, whose own excess
+// (25 m here) no fix can tell from the offset: such a check is no closer than the floor's (60 m),
+// so the true offset stands and a 150 m one is still found. A check from several places follows
+// and finds 25 m.
+TEST_F(SelfCalibrationTest, OneApHeardFromOnePlaceChecksAnOffsetNoCloserThanTheFloor) {
+  const Eigen::Vector2d kiosk(10.0, 10.0);
+  {
+    SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+    calibrator.Restore({{kOdd, 455.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    FeedStill(calibrator, 200, kiosk, 455.0, 25.0);
+    EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
+    EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);  // refined, not restarted
+  }
+  {
+    SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+    calibrator.Restore({{kOdd, 605.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    FeedStill(calibrator, 60, kiosk, 455.0, 0.0);
+    const std::vector<StaleOffset> stale = calibrator.TakeStaleOffsets();
+    ASSERT_EQ(stale.size(), 1u);
+    EXPECT_NEAR(stale[0].estimate_m, 455.0, 10.0);
+  }
+  {
+    SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+    calibrator.Restore({{kOdd, 480.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    FeedStill(calibrator, 120, kiosk, 455.0, 0.0);
+    EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
+    FeedOddWalking(calibrator, 60, 455.0, 120);
+    const std::vector<StaleOffset> stale = calibrator.TakeStaleOffsets();
+    ASSERT_EQ(stale.size(), 1u);
+    EXPECT_NEAR(stale[0].estimate_m, 455.0, 10.0);
+  }
 }
 
 // A site offset is a survey's: one its first ranges contradict is reported, and replaced only when
