@@ -271,10 +271,9 @@ std::optional<SelfCalibrator::InitialEstimate> SelfCalibrator::EstimateInitial(
         low, low + kScanStepM * std::floor((*middle - kFixInitWindowM - low) / kScanStepM));
     const double scan_high = std::min(high, *middle + kFixInitWindowM);
     return InitialEstimate{MinimizeScan(nll, scan_low, std::max(scan_low, scan_high), kScanStepM),
-                           options_.fix_init_sd_m, true, FixClusters(samples) < kMinFixClusters};
+                           options_.fix_init_sd_m, true};
   }
-  return InitialEstimate{FloorMixtureEstimate(mode, samples), options_.floor_init_sd_m, false,
-                         false};
+  return InitialEstimate{FloorMixtureEstimate(mode, samples), options_.floor_init_sd_m, false};
 }
 
 double SelfCalibrator::FloorMixtureEstimate(RangingMode mode, const std::deque<Sample>& samples) {
@@ -554,15 +553,16 @@ void SelfCalibrator::CheckFirstRanges(KeyState& state) {
       EstimateInitial(state.learned.key.mode, state.first_ranges);
   if (!estimate) return;
   const size_t checked = state.first_ranges.size();
+  const bool few_places = estimate->from_fixes && FixClusters(state.first_ranges) < kMinFixClusters;
   state.first_ranges.clear();
   // An offset stands unless a fresh start would reject it: more than twice that start's own
   // uncertainty away, which a short start's ranges cannot otherwise resolve. Fixes at too few
   // places say no more than the floor (a device standing still: BENCHMARKS, "Stale state files"),
   // and a check from them is followed by another.
-  const double sd_m = estimate->few_places ? options_.floor_init_sd_m : estimate->sd_m;
+  const double sd_m = few_places ? options_.floor_init_sd_m : estimate->sd_m;
   if (std::fabs(estimate->offset_m - state.learned.offset_m) <= 2.0 * sd_m) {
     state.floor_checked = true;
-    state.checking = !estimate->from_fixes || estimate->few_places;
+    state.checking = !estimate->from_fixes || few_places;
     if (!state.checking) state.first_ranges.shrink_to_fit();
     return;
   }

@@ -222,7 +222,6 @@ class SelfCalibrator {
     double offset_m;
     double sd_m;
     bool from_fixes;  // rather than from the floor
-    bool few_places;  // from fixes, but at too few places to check more closely than the floor
   };
   // How many clusters of samples with a distance (one AP, near one place) `samples` holds.
   static size_t FixClusters(const std::deque<Sample>& samples);
