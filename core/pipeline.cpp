@@ -102,7 +102,8 @@ Result<void> PipelineOptions::Validate() const {
     return MakeError(ErrorCode::kInvalidArgument, "rate vector step must be 0.01..1 m");
   }
   if (!(evidence_exponent > 0.0 && evidence_exponent <= 1.0) ||
-      !(two_sided_evidence_exponent > 0.0 && two_sided_evidence_exponent <= 1.0)) {
+      !(two_sided_evidence_exponent > 0.0 && two_sided_evidence_exponent <= 1.0) ||
+      !(still_evidence_exponent > 0.0 && still_evidence_exponent <= 1.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "evidence exponents must be in (0, 1]");
   }
   if (burst_size < 1 || burst_size > 31) {
@@ -202,6 +203,7 @@ std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
   const double dt_s = last_time_s_ ? std::max(0.0, event.t_s - *last_time_s_) : 0.0;
   last_time_s_ = std::max(event.t_s, last_time_s_.value_or(event.t_s));
   rates_.clear();
+  still_powers_.clear();
   observations_.clear();
   std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, {});
   if (fix) last_fix_ = fix;
@@ -263,8 +265,10 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
   last_time_s_ = std::max(event.t_s, last_time_s_.value_or(event.t_s));
 
   rates_.clear();
+  still_powers_.clear();
   observations_.clear();
   observed_.clear();
+  const double still_power = options_.still_evidence_exponent / options_.evidence_exponent;
   std::vector<MacAddress> used;
   for (const RangeResult& result : event.results) {
     ++counters_.results;
@@ -299,6 +303,7 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
           model, corrected_m, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m,
           one_sided ? options_.evidence_exponent : options_.two_sided_evidence_exponent,
           in_use->sd_m));
+      still_powers_.push_back(one_sided ? still_power : 1.0);
     } else {
       // Weights as a user would set them: the reported spread, floored at what the mode can do
       // (one-sided: the paper's sigma at that range).
@@ -327,6 +332,7 @@ std::optional<PriorFix> Pipeline::LastPriorFix() const {
 std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used) {
   std::vector<RssiLevel> levels;
   const RssiOptions& rssi = options_.rssi;
+  const double still_power = options_.still_evidence_exponent / options_.evidence_exponent;
   levels_alone_ =
       !ftm_active_ || !last_range_used_s_ || t_s - *last_range_used_s_ > rssi.answered_within_s;
   const bool rssi_in_grid =
@@ -354,6 +360,7 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
         rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m, MaxDistanceTo(ap_m),
         options_.rate_step_m,
         levels_alone_ ? rssi.alone_evidence_exponent : options_.evidence_exponent));
+    still_powers_.push_back(levels_alone_ ? 1.0 : still_power);
     // Under Use=all the BSSID may be in the list already, for its range.
     if (std::find(used.begin(), used.end(), pending.bssid) == used.end()) {
       used.push_back(pending.bssid);
@@ -419,10 +426,27 @@ double Pipeline::WalkingSpeed(double t_s) const {
 }
 
 std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
-  transition_.Predict(posterior_, dt_s, WalkingSpeed(t_s));
+  const double speed_mps = WalkingSpeed(t_s);
+  const bool still = options_.motion.adaptive_speed && speed_mps <= options_.motion.min_speed_mps &&
+                     options_.still_evidence_exponent < options_.evidence_exponent;
+  if (!still) {
+    still_posterior_.reset();
+  } else if (still_posterior_) {
+    transition_.Predict(*still_posterior_, dt_s, speed_mps);
+  }
+  transition_.Predict(posterior_, dt_s, speed_mps);
+  // Standing still begins from what the walk knew, when the first evidence the still model tempers
+  // more comes (until then the two would be the same: two-sided ranges alone, say).
+  if (still && !still_posterior_ &&
+      std::any_of(still_powers_.begin(), still_powers_.end(), [](double p) { return p != 1.0; })) {
+    still_posterior_ = posterior_;
+  }
   if (rates_.empty()) return std::nullopt;
   const GridPosterior::UpdateStats stats = posterior_.Update(rates_);
-  if (stats.reset) ++counters_.posterior_resets;
+  if (stats.reset) {
+    ++counters_.posterior_resets;
+    still_posterior_.reset();  // the walk starts again from uniform, and so does standing still
+  }
   Fix fix;
   fix.t_s = t_s;
   fix.estimate = estimator_.Compute(posterior_);
@@ -439,6 +463,17 @@ std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
     scan_alone_->ResetUniform();
     scan_alone_->Update(rates_);
     fix.accuracy_m = std::max(fix.accuracy_m, estimator_.Compute(*scan_alone_).accuracy_m);
+    fix.estimate.accuracy_m = fix.accuracy_m;
+  }
+  if (still_posterior_) {
+    // Ranges from one place repeat its error: the radius is never smaller than the still model's,
+    // whose one-sided evidence is tempered by still_evidence_exponent (docs/models.md section 3).
+    still_rates_ = rates_;
+    for (size_t i = 0; i < still_rates_.size(); ++i) {
+      if (still_powers_[i] != 1.0) ScaleToPeak(still_rates_[i], still_powers_[i]);
+    }
+    still_posterior_->Update(still_rates_);
+    fix.accuracy_m = std::max(fix.accuracy_m, estimator_.Compute(*still_posterior_).accuracy_m);
     fix.estimate.accuracy_m = fix.accuracy_m;
   }
   track_.emplace_back(t_s, fix.estimate.mean_m);

@@ -81,6 +81,12 @@ struct PipelineOptions {
   // two-sided ranges, whose errors are mostly the part that repeats from epoch to epoch.
   double evidence_exponent = 0.3;
   double two_sided_evidence_exponent = 0.1;
+  // A device that stands still (its adaptive walking speed at MotionOptions::min_speed_mps) hears
+  // every range from one place repeat that place's excess, so its posterior narrows faster than
+  // its error falls. Its radius is never smaller than that of a second posterior, from the moment
+  // it stopped, whose one-sided ranges (and scan levels beside them) take this exponent instead of
+  // evidence_exponent (docs/models.md section 3). Off at evidence_exponent or above.
+  double still_evidence_exponent = 0.06;
   int burst_size = 2;
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;
@@ -189,6 +195,9 @@ class Pipeline {
   GridPosterior posterior_;
   // Levels alone: this scan's evidence from a uniform start (made when first needed).
   std::optional<GridPosterior> scan_alone_;
+  // Standing still (the adaptive walk at its floor): the posterior under the still model, from the
+  // walk's posterior when the device stopped; it bounds the radius (PipelineOptions).
+  std::optional<GridPosterior> still_posterior_;
   Transition transition_;
   Estimator estimator_;
   OneSidedModel one_sided_;
@@ -203,6 +212,9 @@ class Pipeline {
   std::optional<Fix> last_fix_;
   PipelineCounters counters_;
   std::vector<RateVector> rates_;
+  // Per rate vector, the power that turns its tempering into the still model's (1: the same).
+  std::vector<double> still_powers_;
+  std::vector<RateVector> still_rates_;
   std::vector<RangeObservation> observations_;
   std::vector<ObservedRange> observed_;
   // Scan levels waiting for the next epoch, one per (AP, band family), and the last-seen time of

@@ -31,7 +31,7 @@ struct MotionOptions {
   bool adaptive_speed = true;
   double min_speed_mps = 0.3;
   double speed_window_s = 10.0;
-  double adaptive_margin = 2.0;
+  double adaptive_margin = 3.0;
 
   Result<void> Validate() const;
 };

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "tests/core/test_sites.h"
 
 namespace rttloc::core {
@@ -153,6 +155,56 @@ TEST(PipelineTest, EachModeIsTemperedByItsOwnExponent) {
             one_tempered.accuracy_m);
 }
 
+TEST(PipelineTest, ADeviceStandingStillGetsTheRadiusOfTheStillModel) {
+  Site site = SquareSite();
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  PipelineOptions options;
+  options.motion.speed_window_s = 2.0;  // still after 1 s of ranges from one place
+  PipelineOptions same = options;
+  same.still_evidence_exponent = same.evidence_exponent;
+  // Four epochs (under 1 s): the speed is not adapted yet, so the radius is the walk's.
+  EXPECT_DOUBLE_EQ(StillFix(site, options, RangingMode::kOneSided, 0.0, 2600, 4).accuracy_m,
+                   StillFix(site, same, RangingMode::kOneSided, 0.0, 2600, 4).accuracy_m);
+  // Forty epochs from one place: the walk is at its floor, and the still model's weaker exponent
+  // keeps the radius wider than as many ranges along a walk would make it. The position is the
+  // walk's posterior's all the same.
+  const Fix still = StillFix(site, options, RangingMode::kOneSided, 0.0, 2600, 40);
+  const Fix same_still = StillFix(site, same, RangingMode::kOneSided, 0.0, 2600, 40);
+  EXPECT_GT(still.accuracy_m, 1.3 * same_still.accuracy_m);
+  EXPECT_EQ(still.position_m, same_still.position_m);
+  // Once the device walks away, the still model is dropped and the radius is the walk's again.
+  {
+    auto stopping = Pipeline::Create(site, options);
+    auto walking = Pipeline::Create(site, same);
+    ASSERT_TRUE(stopping.has_value() && walking.has_value());
+    // 10 s standing, then 10 s walking at 1 m/s along x.
+    const auto device = [](int k) {
+      return Eigen::Vector3d(7.0 + 0.25 * std::max(0, k - 40), 12.0, 1.2);
+    };
+    std::optional<Fix> stopped;
+    std::optional<Fix> walked;
+    for (int k = 0; k < 80; ++k) {
+      const RangeEvent event =
+          RangesFrom(site, device(k), 0.25 * k, RangingMode::kOneSided, 0.0, 2600);
+      stopped = (*stopping)->OnRange(event);
+      walked = (*walking)->OnRange(event);
+      ASSERT_TRUE(stopped.has_value() && walked.has_value());
+      if (k == 39) {
+        EXPECT_GT(stopped->accuracy_m, 1.3 * walked->accuracy_m);
+      }
+    }
+    EXPECT_DOUBLE_EQ(stopped->accuracy_m, walked->accuracy_m);
+    EXPECT_LT((stopped->position_m - device(79).head<2>()).norm(), 2.0);
+  }
+  // Two-sided ranges keep their own exponent; nothing stands still without the adaptive speed.
+  EXPECT_DOUBLE_EQ(StillFix(site, options, RangingMode::kTwoSided, 1.07, 0, 40).accuracy_m,
+                   StillFix(site, same, RangingMode::kTwoSided, 1.07, 0, 40).accuracy_m);
+  options.motion.adaptive_speed = same.motion.adaptive_speed = false;
+  EXPECT_DOUBLE_EQ(StillFix(site, options, RangingMode::kOneSided, 0.0, 2600, 40).accuracy_m,
+                   StillFix(site, same, RangingMode::kOneSided, 0.0, 2600, 40).accuracy_m);
+}
+
 TEST(PipelineTest, RejectsBadOptions) {
   PipelineOptions options;
   options.burst_size = 0;
@@ -166,6 +218,9 @@ TEST(PipelineTest, RejectsBadOptions) {
     EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
     options = PipelineOptions{};
     options.two_sided_evidence_exponent = exponent;
+    EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
+    options = PipelineOptions{};
+    options.still_evidence_exponent = exponent;
     EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
   }
 }
