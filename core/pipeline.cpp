@@ -268,7 +268,6 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
   still_powers_.clear();
   observations_.clear();
   observed_.clear();
-  const double still_power = options_.still_evidence_exponent / options_.evidence_exponent;
   std::vector<MacAddress> used;
   for (const RangeResult& result : event.results) {
     ++counters_.results;
@@ -303,7 +302,7 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
           model, corrected_m, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m,
           one_sided ? options_.evidence_exponent : options_.two_sided_evidence_exponent,
           in_use->sd_m));
-      still_powers_.push_back(one_sided ? still_power : 1.0);
+      still_powers_.push_back(one_sided ? StillPower() : 1.0);
     } else {
       // Weights as a user would set them: the reported spread, floored at what the mode can do
       // (one-sided: the paper's sigma at that range).
@@ -332,7 +331,6 @@ std::optional<PriorFix> Pipeline::LastPriorFix() const {
 std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used) {
   std::vector<RssiLevel> levels;
   const RssiOptions& rssi = options_.rssi;
-  const double still_power = options_.still_evidence_exponent / options_.evidence_exponent;
   levels_alone_ =
       !ftm_active_ || !last_range_used_s_ || t_s - *last_range_used_s_ > rssi.answered_within_s;
   const bool rssi_in_grid =
@@ -360,7 +358,7 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
         rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m, MaxDistanceTo(ap_m),
         options_.rate_step_m,
         levels_alone_ ? rssi.alone_evidence_exponent : options_.evidence_exponent));
-    still_powers_.push_back(levels_alone_ ? 1.0 : still_power);
+    still_powers_.push_back(levels_alone_ ? 1.0 : StillPower());
     // Under Use=all the BSSID may be in the list already, for its range.
     if (std::find(used.begin(), used.end(), pending.bssid) == used.end()) {
       used.push_back(pending.bssid);

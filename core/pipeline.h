@@ -180,6 +180,10 @@ class Pipeline {
   std::optional<Fix> GridFix(double t_s, double dt_s);
   // The walking speed for the next prediction (core/transition.h, adaptive speed).
   double WalkingSpeed(double t_s) const;
+  // The power that turns a rate vector tempered by evidence_exponent into the still model's.
+  double StillPower() const {
+    return options_.still_evidence_exponent / options_.evidence_exponent;
+  }
   // The least-squares baselines' fix for one epoch.
   std::optional<Fix> MultilaterationFixAt(double t_s);
   // The nearest-AP baseline's fix.
