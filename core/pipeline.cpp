@@ -466,11 +466,11 @@ std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
   if (still_posterior_) {
     // Ranges from one place repeat its error: the radius is never smaller than the still model's,
     // whose one-sided evidence is tempered by still_evidence_exponent (docs/models.md section 3).
-    still_rates_ = rates_;
-    for (size_t i = 0; i < still_rates_.size(); ++i) {
-      if (still_powers_[i] != 1.0) ScaleToPeak(still_rates_[i], still_powers_[i]);
+    // This epoch's other updates are done, so its rate vectors are tempered in place.
+    for (size_t i = 0; i < rates_.size(); ++i) {
+      if (still_powers_[i] != 1.0) ScaleToPeak(rates_[i], still_powers_[i]);
     }
-    still_posterior_->Update(still_rates_);
+    still_posterior_->Update(rates_);
     fix.accuracy_m = std::max(fix.accuracy_m, estimator_.Compute(*still_posterior_).accuracy_m);
     fix.estimate.accuracy_m = fix.accuracy_m;
   }

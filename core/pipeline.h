@@ -218,7 +218,6 @@ class Pipeline {
   std::vector<RateVector> rates_;
   // Per rate vector, the power that turns its tempering into the still model's (1: the same).
   std::vector<double> still_powers_;
-  std::vector<RateVector> still_rates_;
   std::vector<RangeObservation> observations_;
   std::vector<ObservedRange> observed_;
   // Scan levels waiting for the next epoch, one per (AP, band family), and the last-seen time of
