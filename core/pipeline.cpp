@@ -426,7 +426,7 @@ double Pipeline::WalkingSpeed(double t_s) const {
 std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
   const double speed_mps = WalkingSpeed(t_s);
   const bool still = options_.motion.adaptive_speed && speed_mps <= options_.motion.min_speed_mps &&
-                     options_.still_evidence_exponent < options_.evidence_exponent;
+                     StillPower() < 1.0;
   if (!still) {
     still_posterior_.reset();
   } else if (still_posterior_) {
