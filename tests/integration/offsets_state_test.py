@@ -68,7 +68,9 @@ class OffsetsStateTest(unittest.TestCase):
         self.bus = harness.Bus("session")
         self.state_dir = tempfile.mkdtemp(prefix="rttloc-state-")
         self.state_file = os.path.join(self.state_dir, "offsets.json")
-        self.config = os.path.join(self.state_dir, "..", os.path.basename(self.state_dir) + ".conf")
+        # Beside the state directory, not in it, and named without "..": tearDown removes the
+        # directory first, after which a path through it no longer resolves.
+        self.config = self.state_dir + ".conf"
         with open(self.config, "w") as f:
             f.write("[Calibration]\nSaveIntervalSec=1\n")
 
