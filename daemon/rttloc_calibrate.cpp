@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/evaluation.h"
 #include "core/replay.h"
 #include "core/replay_session.h"
 #include "core/site.h"
@@ -28,6 +29,7 @@ struct CalibrateArgs {
   bool json = false;
   double points_tolerance_m = 0.0;  // 0: no points-needed report
   bool self = false;                // the filter's own fixes instead of the truth lines
+  bool walk = false;                // also choose [Motion] AdaptiveSpeed on the replays
   int iterations = 1;               // --self: expectation-maximisation rounds
 };
 
@@ -97,6 +99,52 @@ core::Result<core::Replay> WithOwnFixesAsTruth(const core::Site& site, core::Rep
   return replay;
 }
 
+// The filter over every replay with its truth, on the fitted sites: the error of each fix, as
+// `rttloc evaluate` reports it.
+core::Result<core::ErrorStats> ReplayErrors(
+    const std::vector<core::Site>& sites, const std::vector<std::pair<int, core::Replay>>& replays,
+    const Config& config) {
+  std::vector<double> errors;
+  for (const auto& [group, replay] : replays) {
+    RTTLOC_ASSIGN_OR_RETURN(
+        auto session,
+        core::ReplaySession::Create(sites[group], replay, config.pipeline, config.locator));
+    session->RunToEnd();
+    const std::vector<double> more = session->Errors();
+    errors.insert(errors.end(), more.begin(), more.end());
+  }
+  return core::ComputeErrorStats(std::move(errors));
+}
+
+// Which walk suits the site (docs/models.md section 4, "A site's own walk"): the adaptive one and
+// the one at full speed, each scored by its median error over the replays; the lower wins.
+core::Result<nlohmann::json> ChooseWalk(const std::vector<core::Site>& sites,
+                                        const std::vector<std::pair<int, core::Replay>>& replays,
+                                        const Config& config) {
+  nlohmann::json candidates = nlohmann::json::array();
+  bool best_adaptive = true;
+  double best_median_m = 0.0;
+  for (const bool adaptive : {true, false}) {
+    Config candidate = config;
+    candidate.pipeline.motion.adaptive_speed = adaptive;
+    RTTLOC_ASSIGN_OR_RETURN(const core::ErrorStats error, ReplayErrors(sites, replays, candidate));
+    if (error.count == 0) {
+      return core::MakeError(core::ErrorCode::kInvalidArgument,
+                             "--walk: the filter made no fix at a time with truth");
+    }
+    candidates.push_back({{"AdaptiveSpeed", adaptive ? "yes" : "no"},
+                          {"fixes", error.count},
+                          {"median_m", error.median},
+                          {"p90_m", error.p90}});
+    if (candidates.size() == 1 || error.median < best_median_m) {
+      best_adaptive = adaptive;
+      best_median_m = error.median;
+    }
+  }
+  return nlohmann::json{{"AdaptiveSpeed", best_adaptive ? "yes" : "no"},
+                        {"candidates", candidates}};
+}
+
 int Run(const CalibrateArgs& args) {
   Config config;
   if (!args.config.empty()) {
@@ -105,6 +153,7 @@ int Run(const CalibrateArgs& args) {
     config = *loaded;
   }
   if (args.iterations != 1 && !args.self) return Fail("--iterations needs --self");
+  if (args.walk && args.self) return Fail("--walk needs truth lines: not with --self");
   // Each distinct site is its own group: offsets are fitted per site.
   std::vector<std::string> site_paths;
   std::vector<core::Site> sites;
@@ -200,6 +249,13 @@ int Run(const CalibrateArgs& args) {
     for (const core::OffsetFit& fit : offsets) SetOffset(fitted_sites[fit.group], fit);
   }
   if (args.self) out["iterations"] = args.iterations;
+  if (args.walk) {
+    Config fitted = config;
+    fitted.pipeline.two_sided = two_sided;
+    auto walk = ChooseWalk(fitted_sites, replays, fitted);
+    if (!walk) return Fail(walk.error().ToString());
+    out["walk"] = std::move(*walk);
+  }
   const core::OneSidedModel one_sided_model(config.pipeline.one_sided);
   const core::TwoSidedRatioModel two_sided_model(two_sided);
   nlohmann::json offset_list = nlohmann::json::array();
@@ -233,6 +289,17 @@ int Run(const CalibrateArgs& args) {
             "TwoSidedSoftMeters", "TwoSidedOutlierWeight"}) {
         std::printf("%s=%.4g\n", key, out["two_sided_model"][key].get<double>());
       }
+    }
+    if (args.walk) {
+      std::printf("# walk, by the median error over the replays with these offsets:\n");
+      for (const nlohmann::json& candidate : out["walk"]["candidates"]) {
+        std::printf("#   AdaptiveSpeed=%s: %.2f m median, %.2f m p90 over %zu fixes\n",
+                    candidate["AdaptiveSpeed"].get<std::string>().c_str(),
+                    candidate["median_m"].get<double>(), candidate["p90_m"].get<double>(),
+                    candidate["fixes"].get<size_t>());
+      }
+      std::printf("[Motion]\nAdaptiveSpeed=%s\n",
+                  out["walk"]["AdaptiveSpeed"].get<std::string>().c_str());
     }
     std::printf("%-20s %-9s %-8s %-10s %10s %21s %8s %10s\n", "site", "oui", "band", "mode",
                 "offset_m", "95% interval", "ranges", "site's");
@@ -297,6 +364,9 @@ void RegisterCalibrate(CLI::App& app) {
                    "with --self: expectation-maximisation rounds, each running the filter with "
                    "the previous round's offsets and model")
       ->check(CLI::Range(1, 20));
+  command->add_flag("--walk", args->walk,
+                    "also choose the walk ([Motion] AdaptiveSpeed yes or no) that gives the lower "
+                    "median error over the replays, with the fitted offsets and model");
   command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
   command->add_flag("--json", args->json, "print JSON instead of tables");
   command

@@ -277,6 +277,29 @@ with tempfile.TemporaryDirectory() as work:
     summary = run("import", "rtt-walks", os.path.join(DATA, "rtt-walks", "Laboratory"),
                   "--out", venue).stdout
     check("10 walks" in summary and "10380 epochs" in summary, "import reports the venue")
+    # The walk for the venue, chosen on its first circle: Laboratory's estimates lag with the
+    # adaptive walk, and the walk at full speed is better there (docs/models.md section 4). Each
+    # candidate's figures are what evaluate gives with the same offsets and walk.
+    circle = [os.path.join(venue, f"Laboratory-1{phone}.replay.jsonl") for phone in ("13", "24")]
+    lab_site = os.path.join(work, "lab-circle.site.json")
+    walk = json.loads(run("calibrate", "--walk", "--replay", *circle, "--json",
+                          "--out", lab_site).stdout)["walk"]
+    scores = {c["AdaptiveSpeed"]: c for c in walk["candidates"]}
+    full_speed = os.path.join(work, "full-speed.conf")
+    open(full_speed, "w").write("[Motion]\nAdaptiveSpeed=no\n")
+    same = True
+    for name, extra in (("yes", []), ("no", ["--config", full_speed])):
+        evaluated = json.loads(run("evaluate", "--site", lab_site, "--replay", *circle, "--json",
+                                   *extra).stdout)
+        same = same and name in scores and (scores[name]["fixes"], scores[name]["median_m"],
+                                            scores[name]["p90_m"]) == (
+            evaluated["fixes"], evaluated["error_m"]["median"], evaluated["error_m"]["p90"])
+    check(same and set(scores) == {"yes", "no"} and walk["AdaptiveSpeed"] == "no" and
+          scores["no"]["median_m"] < scores["yes"]["median_m"],
+          "calibrate --walk chooses Laboratory's walk on its first circle, scored as evaluate "
+          f"scores it ({[(n, round(c['median_m'], 2)) for n, c in scores.items()]})")
+    expect_error(["calibrate", "--walk", "--self", "--replay", *circle], ["--walk", "--self"],
+                 "calibrate --walk --self is refused")
 
     uji = os.path.join(work, "uji")
     summary = run("import", "uji-rtt-eval", os.path.join(DATA, "uji-rtt-eval"), "--out", uji).stdout
