@@ -60,6 +60,7 @@ add_library(rttloc_core STATIC
   core/multilateration.cpp
   core/nelder_mead.cpp
   core/observation_model.cpp
+  core/obstacle_index.cpp
   core/offset_state.cpp
   core/offsets.cpp
   core/pipeline.cpp
@@ -75,7 +76,6 @@ add_library(rttloc_core STATIC
   core/selector.cpp
   core/self_calibration.cpp
   core/sim/dense_replay.cpp
-  core/sim/geometry.cpp
   core/sim/random_field.cpp
   core/sim/range_model.cpp
   core/sim/range_stats.cpp

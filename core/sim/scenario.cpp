@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "core/obstacle_index.h"
 #include "core/offsets.h"
-#include "core/sim/geometry.h"
 
 namespace rttloc::core {
 namespace {

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "core/mac.h"
+#include "core/obstacle_index.h"
 #include "core/offsets.h"
 #include "core/ranging.h"
-#include "core/sim/geometry.h"
 #include "core/sim/random_field.h"
 #include "core/sim/range_model.h"
 #include "core/sim/rng.h"

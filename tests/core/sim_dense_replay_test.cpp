@@ -9,8 +9,8 @@
 #include <string>
 
 #include "core/band.h"
+#include "core/obstacle_index.h"
 #include "core/replay.h"
-#include "core/sim/geometry.h"
 #include "core/sim/scenario.h"
 #include "core/sim/sim_radio.h"
 #include "core/sim/sim_world.h"

@@ -9,8 +9,8 @@
 #include <set>
 
 #include "core/band.h"
+#include "core/obstacle_index.h"
 #include "core/offsets.h"
-#include "core/sim/geometry.h"
 #include "core/site.h"
 
 namespace rttloc::core {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "core/sim/geometry.h"
+#include "core/obstacle_index.h"
 #include "core/sim/scenario.h"
 
 namespace rttloc::core {

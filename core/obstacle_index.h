@@ -1,7 +1,7 @@
-// A site's obstacles prepared for the simulator's fast "is this point free" and "how many walls
-// does this path cross" queries (the plane geometry itself is core/geometry.h).
-#ifndef RTTLOC_CORE_SIM_GEOMETRY_H_
-#define RTTLOC_CORE_SIM_GEOMETRY_H_
+// A site's obstacles and walls prepared for fast "is this point free" and "what does this path
+// cross" queries: the simulator's, and the RSSI model's crossing losses (core/crossing_loss.h).
+#ifndef RTTLOC_CORE_OBSTACLE_INDEX_H_
+#define RTTLOC_CORE_OBSTACLE_INDEX_H_
 
 #include <Eigen/Core>
 #include <string>
@@ -47,4 +47,4 @@ class ObstacleIndex {
 
 }  // namespace rttloc::core
 
-#endif  // RTTLOC_CORE_SIM_GEOMETRY_H_
+#endif  // RTTLOC_CORE_OBSTACLE_INDEX_H_

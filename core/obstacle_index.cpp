@@ -1,4 +1,4 @@
-#include "core/sim/geometry.h"
+#include "core/obstacle_index.h"
 
 #include <algorithm>
 #include <cmath>
