@@ -45,6 +45,7 @@ add_library(rttloc_core STATIC
   core/ap_table.cpp
   core/band.cpp
   core/calibration.cpp
+  core/crossing_loss.cpp
   core/estimate.cpp
   core/evaluation.cpp
   core/file_io.cpp

@@ -1,5 +1,7 @@
 #include "core/grid_posterior.h"
 
+#include "core/crossing_loss.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -36,6 +38,22 @@ void MultiplyRow(float* __restrict row, const float* __restrict dx2_m2, int coun
   const float last_f = static_cast<float>(last) - 0.001f;  // keeps k + 1 <= last
   for (int i = 0; i < count; ++i) {
     float u = __builtin_sqrtf(dx2_m2[i] + c_m2) * inverse_step;
+    u = u < last_f ? u : last_f;
+    const int k = static_cast<int>(u);
+    const float fraction = u - static_cast<float>(k);
+    const float a = table[k];
+    const float b = table[k + 1];
+    row[i] *= a + fraction * (b - a);
+  }
+}
+
+// The same with each cell's distance first multiplied by the factor of its code.
+void MultiplyRowScaled(float* __restrict row, const float* __restrict dx2_m2,
+                       const uint8_t* __restrict codes, const float* __restrict factors, int count,
+                       float c_m2, const float* __restrict table, int last, float inverse_step) {
+  const float last_f = static_cast<float>(last) - 0.001f;
+  for (int i = 0; i < count; ++i) {
+    float u = __builtin_sqrtf(dx2_m2[i] + c_m2) * factors[codes[i]] * inverse_step;
     u = u < last_f ? u : last_f;
     const int k = static_cast<int>(u);
     const float fraction = u - static_cast<float>(k);
@@ -91,6 +109,14 @@ GridPosterior::UpdateStats GridPosterior::Update(std::span<const RateVector> rat
         const RateVector& rate = rates[r];
         const double dy = y - rate.ap_position_m.y();
         const double dz = device_z - rate.ap_position_m.z();
+        if (rate.cell_scale != nullptr && rate.cell_scale->level_index == level) {
+          MultiplyRowScaled(row, dx2_m2_.data() + r * nx,
+                            rate.cell_scale->codes.data() + static_cast<size_t>(iy) * nx,
+                            rate.cell_scale->factors, nx, static_cast<float>(dy * dy + dz * dz),
+                            rate.values.data(), static_cast<int>(rate.values.size()) - 1,
+                            static_cast<float>(1.0 / rate.step_m));
+          continue;
+        }
         MultiplyRow(row, dx2_m2_.data() + r * nx, nx, static_cast<float>(dy * dy + dz * dz),
                     rate.values.data(), static_cast<int>(rate.values.size()) - 1,
                     static_cast<float>(1.0 / rate.step_m));

@@ -72,6 +72,7 @@ Result<FtmUse> ParseFtmUse(std::string_view name) {
 Result<void> RssiOptions::Validate() const {
   RTTLOC_RETURN_IF_ERROR(model.Validate());
   RTTLOC_RETURN_IF_ERROR(calibration.Validate());
+  RTTLOC_RETURN_IF_ERROR(crossing.Validate());
   if (!(max_age_s > 0.0) || !(answered_within_s >= 0.0)) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "RSSI maximum age must be positive and the answered window not negative");
@@ -130,7 +131,8 @@ Pipeline::Pipeline(const Site& site, const PipelineOptions& options, GridMap map
       two_sided_(options.two_sided),
       calibrator_(site_, map_, options.self_calibration, one_sided_, two_sided_),
       rssi_model_(options.rssi.model),
-      rssi_calibrator_(site_, map_, rssi_model_, options.rssi.calibration),
+      crossing_loss_(site_, map_, options.rssi.crossing, options.rssi.model.exponent),
+      rssi_calibrator_(site_, map_, rssi_model_, options.rssi.calibration, &crossing_loss_),
       aps_(site_) {
   multilateration_ = OptionsForSite(
       site_, site_.floors.front().level, options.grid.device_height_m,
@@ -148,7 +150,8 @@ void Pipeline::SetRadioCanRange(bool can_range) {
 
 void Pipeline::ForgetLearned() {
   calibrator_ = SelfCalibrator(site_, map_, options_.self_calibration, one_sided_, two_sided_);
-  rssi_calibrator_ = RssiCalibrator(site_, map_, rssi_model_, options_.rssi.calibration);
+  rssi_calibrator_ =
+      RssiCalibrator(site_, map_, rssi_model_, options_.rssi.calibration, &crossing_loss_);
 }
 
 size_t Pipeline::RestoreLearned(const DeviceOffsets& stored) {
@@ -354,10 +357,15 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     const SiteAp& ap = site_.aps[pending.level.ap_index];
     const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
                                site_.AbsoluteZ(ap.level, ap.position.z()));
+    const double reach_m =
+        MaxDistanceTo(ap_m) * (crossing_loss_.enabled() ? crossing_loss_.max_factor() : 1.0);
     rates_.push_back(BuildRssiRateVector(
-        rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m, MaxDistanceTo(ap_m),
+        rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m, reach_m,
         options_.rate_step_m,
         levels_alone_ ? rssi.alone_evidence_exponent : options_.evidence_exponent));
+    if (crossing_loss_.enabled()) {
+      rates_.back().cell_scale = &crossing_loss_.CellsOf(pending.level.ap_index);
+    }
     still_powers_.push_back(levels_alone_ ? 1.0 : StillPower());
     // Under Use=all the BSSID may be in the list already, for its range.
     if (std::find(used.begin(), used.end(), pending.bssid) == used.end()) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/ap_table.h"
+#include "core/crossing_loss.h"
 #include "core/estimate.h"
 #include "core/grid_map.h"
 #include "core/grid_posterior.h"
@@ -65,6 +66,7 @@ struct RssiOptions {
   // (PipelineOptions::evidence_exponent), so that their weight against FTM follows from the models.
   double alone_evidence_exponent = 1.0;
   RssiModelParams model;
+  CrossingLossParams crossing;
   RssiCalibrationOptions calibration;
 
   Result<void> Validate() const;
@@ -208,6 +210,7 @@ class Pipeline {
   TwoSidedRatioModel two_sided_;
   SelfCalibrator calibrator_;
   RssiModel rssi_model_;
+  CrossingLossMap crossing_loss_;
   RssiCalibrator rssi_calibrator_;
   ApTable aps_;
   std::optional<double> last_time_s_;

@@ -11,10 +11,15 @@
 
 namespace rttloc::core {
 
+struct CellScale;
+
 struct RateVector {
   Eigen::Vector3d ap_position_m = Eigen::Vector3d::Zero();  // absolute
   double step_m = 0.1;
   std::vector<float> values;  // r(k * step), scaled so that the largest is 1; at least 2 entries
+  // When set, the distance of a cell on the scale's level is first multiplied by that cell's
+  // factor (a scan level's wall and obstacle losses, core/crossing_loss.h).
+  const CellScale* cell_scale = nullptr;
 
   // Linear interpolation at distance d; beyond the table, its last value.
   float At(double distance_m) const;

@@ -43,8 +43,15 @@ Result<void> RssiCalibrationOptions::Validate() const {
 }
 
 RssiCalibrator::RssiCalibrator(const Site& site, const GridMap& map, const RssiModel& model,
-                               const RssiCalibrationOptions& options)
-    : model_(&model), options_(options) {
+                               const RssiCalibrationOptions& options,
+                               const CrossingLossMap* crossing_loss)
+    : model_(&model),
+      crossing_loss_(crossing_loss != nullptr && crossing_loss->enabled() ? crossing_loss
+                                                                          : nullptr),
+      options_(options) {
+  for (int level = 0; level < map.level_count(); ++level) {
+    level_heights_.emplace_back(map.DeviceZ(level), map.LevelId(level));
+  }
   for (const SiteAp& ap : site.aps) {
     ap_positions_m_.emplace_back(ap.position.x(), ap.position.y(),
                                  site.AbsoluteZ(ap.level, ap.position.z()));
@@ -70,11 +77,21 @@ const std::vector<double>& RssiCalibrator::FloorLossesFrom(int ap_index) {
   auto [it, inserted] = floor_losses_db_.try_emplace(ap_index);
   if (inserted) {
     for (const Eigen::Vector3d& point : floor_points_m_) {
-      it->second.push_back(
-          -RssiMeanDbm(0.0, model_->params().exponent, (point - ap_positions_m_[ap_index]).norm()));
+      const double path_db =
+          -RssiMeanDbm(0.0, model_->params().exponent, (point - ap_positions_m_[ap_index]).norm());
+      it->second.push_back(path_db + CrossingLossDb(ap_index, point));
     }
   }
   return it->second;
+}
+
+double RssiCalibrator::CrossingLossDb(int ap_index, const Eigen::Vector3d& device_m) const {
+  if (crossing_loss_ == nullptr || level_heights_.empty()) return 0.0;
+  auto nearest = std::min_element(
+      level_heights_.begin(), level_heights_.end(), [&](const auto& a, const auto& b) {
+        return std::fabs(a.first - device_m.z()) < std::fabs(b.first - device_m.z());
+      });
+  return crossing_loss_->LossDb(ap_index, device_m.head<2>(), nearest->second);
 }
 
 std::vector<double> RssiCalibrator::ScanNll(std::span<const Sample> levels, double low_dbm,
@@ -234,6 +251,11 @@ void RssiCalibrator::Observe(double t_s, const std::vector<RssiLevel>& levels,
     if (confident) {
       const Eigen::Vector3d device(prior->position_m.x(), prior->position_m.y(), prior->z_m);
       distance_m = (ap_positions_m_[level.ap_index] - device).norm();
+      if (crossing_loss_ != nullptr) {
+        // The model's mean level there, as a distance: walls and obstacles folded in.
+        distance_m *= std::pow(
+            10.0, CrossingLossDb(level.ap_index, device) / (10.0 * model_->params().exponent));
+      }
     }
     const Sample sample{level.ap_index, level.level_dbm, distance_m, scan};
     BandState& band = bands_[level.family];

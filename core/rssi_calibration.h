@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "core/band.h"
+#include "core/crossing_loss.h"
 #include "core/grid_map.h"
 #include "core/rssi_model.h"
 #include "core/self_calibration.h"
@@ -78,7 +79,8 @@ class RssiCalibrator {
  public:
   // `model` must outlive the calibrator.
   RssiCalibrator(const Site& site, const GridMap& map, const RssiModel& model,
-                 const RssiCalibrationOptions& options);
+                 const RssiCalibrationOptions& options,
+                 const CrossingLossMap* crossing_loss = nullptr);
 
   struct P0InUse {
     double p0_dbm = 0.0;
@@ -123,7 +125,9 @@ class RssiCalibrator {
   // heard together from one place anywhere on the free floor.
   std::vector<double> ScanNll(std::span<const Sample> levels, double low_dbm, double step_db,
                               size_t count);
-  const std::vector<double>& FloorLossesFrom(int ap_index);  // 10 n log10 d to each floor point
+  // 10 n log10 d to each floor point, and the walls and obstacles on the way.
+  const std::vector<double>& FloorLossesFrom(int ap_index);
+  double CrossingLossDb(int ap_index, const Eigen::Vector3d& device_m) const;
   void StartFloorLearning(BandState& band);
   void AddScanToFloor(BandState& band, std::span<const Sample> levels);
   void RefitFromFloor(BandState& band);
@@ -136,6 +140,8 @@ class RssiCalibrator {
   void Refit(ApState& state, double band_p0_dbm);
 
   const RssiModel* model_;
+  const CrossingLossMap* crossing_loss_ = nullptr;     // null: no crossing losses
+  std::vector<std::pair<double, int>> level_heights_;  // the device's z on each level, its id
   RssiCalibrationOptions options_;
   std::vector<Eigen::Vector3d> ap_positions_m_;  // absolute
   std::map<BandFamily, BandState> bands_;

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <set>
 #include <vector>
 
@@ -214,6 +215,32 @@ void AddCalibrationKeys(std::vector<Key>& k) {
                         [](Config& c) -> double& { return c.daemon.save_interval_s; }));
 }
 
+// "KIND:DB,KIND:DB": the loss of one crossed edge of an obstacle of each kind
+// (core/crossing_loss.h).
+Result<std::map<std::string, double>> ParseObstacleLosses(std::string_view text) {
+  std::map<std::string, double> losses;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find(',', start);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view item = text.substr(start, end - start);
+    start = end + 1;
+    const size_t colon = item.find(':');
+    if (colon == std::string_view::npos || colon == 0) {
+      return MakeError(ErrorCode::kInvalidArgument, "'" + std::string(item) + "' is not KIND:DB");
+    }
+    RTTLOC_ASSIGN_OR_RETURN(const double db, ParseDouble(item.substr(colon + 1)));
+    if (db < 0.0 || db > 60.0) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "'" + std::string(item) + "': the loss is outside 0..60");
+    }
+    if (!losses.emplace(std::string(item.substr(0, colon)), db).second) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "kind '" + std::string(item.substr(0, colon)) + "' is given twice");
+    }
+  }
+  return losses;
+}
+
 // [Rssi]: scan levels as range evidence (core/rssi_model.h, core/rssi_calibration.h).
 void AddRssiKeys(std::vector<Key>& k) {
   using core::RssiOptions;
@@ -246,6 +273,23 @@ void AddRssiKeys(std::vector<Key>& k) {
                         [r](Config& c) -> double& { return r(c).model.outlier_weight; }));
   k.push_back(DoubleKey("Rssi", "OutlierSpanDb", 1.0, 1000.0,
                         [r](Config& c) -> double& { return r(c).model.outlier_span_db; }));
+  k.push_back(DoubleKey("Rssi", "WallLossDb", 0.0, 60.0,
+                        [r](Config& c) -> double& { return r(c).crossing.wall_db; }));
+  k.push_back(DoubleKey("Rssi", "MaxCrossingLossDb", 0.0, 60.0,
+                        [r](Config& c) -> double& { return r(c).crossing.max_db; }));
+  k.push_back(
+      Key{"Rssi", "ObstacleLossDb",
+          [r](Config& c, std::string_view text) -> Result<void> {
+            RTTLOC_ASSIGN_OR_RETURN(r(c).crossing.obstacle_edge_db, ParseObstacleLosses(text));
+            return core::Ok();
+          },
+          [r](const Config& c) {
+            std::string text;
+            for (const auto& [kind, db] : r(const_cast<Config&>(c)).crossing.obstacle_edge_db) {
+              text += (text.empty() ? "" : ",") + kind + ":" + FormatDouble(db);
+            }
+            return text;
+          }});
   k.push_back(
       YesNoKey("Rssi", "Learn", [r](Config& c) -> bool& { return r(c).calibration.enabled; }));
   k.push_back(DoubleKey("Rssi", "PriorSdDb", 0.0, 100.0,

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/crossing_loss.h"
 #include "core/evaluation.h"
 #include "core/replay.h"
 #include "core/replay_session.h"
@@ -30,6 +31,7 @@ struct CalibrateArgs {
   double points_tolerance_m = 0.0;  // 0: no points-needed report
   bool self = false;                // the filter's own fixes instead of the truth lines
   bool walk = false;                // also choose [Motion] AdaptiveSpeed on the replays
+  bool rssi = false;                // also fit the RSSI path loss with walls and obstacles
   int iterations = 1;               // --self: expectation-maximisation rounds
 };
 
@@ -145,6 +147,28 @@ core::Result<nlohmann::json> ChooseWalk(const std::vector<core::Site>& sites,
                         {"candidates", candidates}};
 }
 
+// The RSSI fit as rttlocd.conf lines.
+void PrintRssiFit(const nlohmann::json& rssi) {
+  std::printf(
+      "# RSSI path loss with walls and obstacles, robust least squares over %zu scan levels of "
+      "%zu radios (rttlocd.conf lines; ShadowingDb is the robust sd of what the fit leaves):\n",
+      rssi["levels"].get<size_t>(), rssi["radios"].get<size_t>());
+  std::string obstacles;
+  for (const auto& [kind, entry] : rssi["obstacles"].items()) {
+    char item[96];
+    std::snprintf(item, sizeof(item), "%s%s:%.2f", obstacles.empty() ? "" : ",", kind.c_str(),
+                  entry["loss_db"].get<double>());
+    obstacles += item;
+    std::printf("#   %s: %zu edges crossed\n", kind.c_str(), entry["edges_crossed"].get<size_t>());
+  }
+  std::printf("#   walls: %zu crossed\n", rssi["walls_crossed"].get<size_t>());
+  std::printf(
+      "[Rssi]\nPathLossExponent=%.3g\nShadowingDb=%.2g\nWallLossDb=%.2f\n"
+      "ObstacleLossDb=%s\nMaxCrossingLossDb=%.0f\n",
+      rssi["PathLossExponent"].get<double>(), rssi["ShadowingDb"].get<double>(),
+      rssi["WallLossDb"].get<double>(), obstacles.c_str(), rssi["MaxCrossingLossDb"].get<double>());
+}
+
 int Run(const CalibrateArgs& args) {
   Config config;
   if (!args.config.empty()) {
@@ -193,6 +217,10 @@ int Run(const CalibrateArgs& args) {
                  "one-sided offsets depend on the device, so fit each device's replays apart\n",
                  devices.size(), names.c_str());
   }
+  if (args.rssi && sites.size() != 1) {
+    return Fail("--rssi needs the replays to share one site (they name " +
+                std::to_string(sites.size()) + ")");
+  }
   if (!args.out.empty() && sites.size() != 1) {
     return Fail("--out needs the replays to share one site (they name " +
                 std::to_string(sites.size()) + ")");
@@ -202,11 +230,13 @@ int Run(const CalibrateArgs& args) {
   // offsets and model (the E step) and refits both against its confident fixes (the M step).
   std::vector<core::Site> fitted_sites = sites;
   std::vector<core::CalibrationSample> samples;
+  std::vector<core::LevelSample> levels;  // scan levels at the truth (or the own fixes)
   std::vector<core::OffsetFit> offsets;
   core::TwoSidedModelParams two_sided = config.pipeline.two_sided;
   nlohmann::json out = nlohmann::json::object();
   for (int round = 0; round < args.iterations; ++round) {
     samples.clear();
+    levels.clear();
     core::KnownPointIndex points;  // one place is one point in every replay
     Config round_config = config;
     round_config.pipeline.two_sided = two_sided;
@@ -223,8 +253,13 @@ int Run(const CalibrateArgs& args) {
       auto more = core::CollectCalibrationSamples(
           sites[group], *with_truth, config.pipeline.grid.device_height_m, group, &points);
       samples.insert(samples.end(), more.begin(), more.end());
+      if (args.rssi) {
+        auto heard = core::CollectLevelSamples(sites[group], *with_truth,
+                                               config.pipeline.grid.device_height_m);
+        levels.insert(levels.end(), heard.begin(), heard.end());
+      }
     }
-    if (samples.empty()) return Fail("no successful ranges at times with truth");
+    if (samples.empty() && !args.rssi) return Fail("no successful ranges at times with truth");
     if (args.model) {
       auto fit = core::FitTwoSidedModel(samples, two_sided);
       if (!fit) return Fail(fit.error().ToString());
@@ -249,6 +284,31 @@ int Run(const CalibrateArgs& args) {
     for (const core::OffsetFit& fit : offsets) SetOffset(fitted_sites[fit.group], fit);
   }
   if (args.self) out["iterations"] = args.iterations;
+  if (args.rssi) {
+    static constexpr double kCapsDb[] = {10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 60.0};
+    auto fit = core::FitCrossingLosses(sites[0], levels, kCapsDb);
+    if (!fit) return Fail("--rssi: " + fit.error().ToString());
+    nlohmann::json obstacles = nlohmann::json::object();
+    for (const auto& [kind, db] : fit->losses.obstacle_edge_db) {
+      obstacles[kind] = {{"loss_db", db}, {"edges_crossed", fit->obstacle_edge_crossings[kind]}};
+    }
+    out["rssi"] = {{"PathLossExponent", fit->exponent},
+                   {"WallLossDb", fit->losses.wall_db},
+                   {"walls_crossed", fit->wall_crossings},
+                   {"obstacles", obstacles},
+                   {"MaxCrossingLossDb", fit->losses.max_db},
+                   {"ShadowingDb", fit->residual_sd_db},
+                   {"levels", fit->levels},
+                   {"radios", fit->radios}};
+  }
+  if (samples.empty()) {  // --rssi alone: scan levels without ranges
+    if (args.json) {
+      std::printf("%s\n", out.dump(1).c_str());
+    } else {
+      PrintRssiFit(out["rssi"]);
+    }
+    return 0;
+  }
   if (args.walk) {
     Config fitted = config;
     fitted.pipeline.two_sided = two_sided;
@@ -290,6 +350,7 @@ int Run(const CalibrateArgs& args) {
         std::printf("%s=%.4g\n", key, out["two_sided_model"][key].get<double>());
       }
     }
+    if (args.rssi) PrintRssiFit(out["rssi"]);
     if (args.walk) {
       std::printf("# walk, by the median error over the replays with these offsets:\n");
       for (const nlohmann::json& candidate : out["walk"]["candidates"]) {
@@ -367,6 +428,9 @@ void RegisterCalibrate(CLI::App& app) {
   command->add_flag("--walk", args->walk,
                     "also choose the walk ([Motion] AdaptiveSpeed yes or no) that gives the lower "
                     "median error over the replays, with the fitted offsets and model");
+  command->add_flag("--rssi", args->rssi,
+                    "also fit the RSSI model's path-loss exponent and its losses per wall and "
+                    "per obstacle edge crossed (by kind) from the scan levels");
   command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
   command->add_flag("--json", args->json, "print JSON instead of tables");
   command

@@ -133,6 +133,31 @@ TEST(ConfigTest, CalibrationKeysAreAppliedAndChecked) {
   ExpectRejected("[Calibration]\nRefitEverySamples=50\nWindowSamples=20\n", {"bad.conf", "window"});
 }
 
+TEST(ConfigTest, RssiCrossingLossesAreAppliedAndChecked) {
+  auto config = ParseConfig(
+      "[Rssi]\nWallLossDb=5\nObstacleLossDb=shelf:0.6,building:8\nMaxCrossingLossDb=15\n",
+      "r.conf");
+  ASSERT_TRUE(config.has_value()) << config.error().ToString();
+  const core::CrossingLossParams& crossing = config->pipeline.rssi.crossing;
+  EXPECT_DOUBLE_EQ(crossing.wall_db, 5.0);
+  EXPECT_DOUBLE_EQ(crossing.max_db, 15.0);
+  ASSERT_EQ(crossing.obstacle_edge_db.size(), 2u);
+  EXPECT_DOUBLE_EQ(crossing.obstacle_edge_db.at("shelf"), 0.6);
+  EXPECT_DOUBLE_EQ(crossing.obstacle_edge_db.at("building"), 8.0);
+  EXPECT_NE(FormatConfig(*config).find("ObstacleLossDb=building:8,shelf:0.6"), std::string::npos)
+      << FormatConfig(*config);
+  EXPECT_FALSE(Config{}.pipeline.rssi.crossing.Any());  // none by default
+
+  ExpectRejected("[Rssi]\nObstacleLossDb=shelf\n", {"bad.conf:2", "ObstacleLossDb", "KIND:DB"});
+  ExpectRejected("[Rssi]\nObstacleLossDb=shelf:x\n", {"bad.conf:2", "not a number"});
+  ExpectRejected("[Rssi]\nObstacleLossDb=shelf:70\n", {"bad.conf:2", "outside 0..60"});
+  ExpectRejected("[Rssi]\nObstacleLossDb=:3\n", {"bad.conf:2", "KIND:DB"});
+  ExpectRejected("[Rssi]\nObstacleLossDb=shelf:1,shelf:2\n",
+                 {"bad.conf:2", "'shelf' is given twice"});
+  ExpectRejected("[Rssi]\nWallLossDb=-1\n", {"bad.conf:2", "WallLossDb", "outside"});
+  ExpectRejected("[Rssi]\nMaxCrossingLossDb=61\n", {"bad.conf:2", "outside"});
+}
+
 TEST(ConfigTest, MissingFileIsNamed) {
   auto config = LoadConfig("/nonexistent/rttlocd.conf");
   ASSERT_FALSE(config.has_value());

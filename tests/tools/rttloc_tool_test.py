@@ -102,6 +102,25 @@ with tempfile.TemporaryDirectory() as work:
           f"30 s of one-sided ranges fit the interior OUI's offsets within 1.5 m ({worst:.2f} m)")
     check(json.load(open(calibrated))["offsets"], "calibrate --out writes the offsets block")
 
+    # The RSSI model's walls and obstacles (docs/models.md section 8): the simulated store's levels
+    # lose 0.6 dB per shelf face crossed and fall with n = 2.3 (docs/simulator.md); its 30 s cross
+    # thousands of shelf faces, few counters and walls.
+    rssi = json.loads(run("calibrate", "--rssi", "--replay", replay, "--json").stdout)["rssi"]
+    shelf = rssi["obstacles"]["shelf"]
+    check(shelf["edges_crossed"] > 1000 and abs(shelf["loss_db"] - 0.6) < 0.25 and
+          2.0 < rssi["PathLossExponent"] < 2.8 and rssi["walls_crossed"] > 0 and
+          rssi["MaxCrossingLossDb"] in (10, 15, 20, 25, 30, 40, 60) and
+          rssi["levels"] > 300 and rssi["ShadowingDb"] > 0,
+          f"calibrate --rssi fits the shelves' loss ({shelf['loss_db']:.2f} dB per face) and the "
+          f"exponent ({rssi['PathLossExponent']:.2f})")
+    lines = run("calibrate", "--rssi", "--replay", replay).stdout
+    fitted_conf = os.path.join(work, "rssi.conf")
+    open(fitted_conf, "w").write(lines[lines.index("[Rssi]"):lines.index("site ")])
+    with_losses = json.loads(run("evaluate", "--site", site, "--replay", replay, "--json",
+                                 "--no-ftm", "--config", fitted_conf).stdout)
+    check(with_losses["fixes"] > 0 and "ObstacleLossDb=" in lines,
+          "calibrate --rssi prints rttlocd.conf lines that evaluate --config takes")
+
     blind = os.path.join(work, "blind")
     run("simulate", "--scenario", "boxstore", "--out", blind, "--seconds", "30", "--no-offsets")
     own = json.loads(run("calibrate", "--self", "--replay",
