@@ -10,7 +10,8 @@
 namespace rttloc::core {
 namespace {
 
-constexpr double kCodeDb = 0.25;  // CellScale code resolution
+constexpr double kCodeDb = 0.25;     // CellScale code resolution
+constexpr double kCapMargin = 0.05;  // how much smaller a capped fit's spread must be
 
 double FactorOf(double loss_db, double exponent) {
   return std::pow(10.0, loss_db / (10.0 * exponent));
@@ -34,8 +35,10 @@ bool CrossingLossParams::Any() const {
 }
 
 Result<void> CrossingLossParams::Validate() const {
-  bool ok = wall_db >= 0.0 && wall_db <= 60.0 && max_db >= 0.0 && max_db <= 60.0;
-  for (const auto& [kind, db] : obstacle_edge_db) ok &= !kind.empty() && db >= 0.0 && db <= 60.0;
+  bool ok = wall_db >= 0.0 && wall_db <= kNoCapDb && max_db >= 0.0 && max_db <= kNoCapDb;
+  for (const auto& [kind, db] : obstacle_edge_db) {
+    ok &= !kind.empty() && db >= 0.0 && db <= kNoCapDb;
+  }
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "crossing losses and their cap must be in 0..60 dB, for named kinds");
@@ -47,7 +50,6 @@ CrossingLossMap::CrossingLossMap(const Site& site, const GridMap& map,
                                  const CrossingLossParams& params, double exponent)
     : site_(&site), map_(&map), params_(params), enabled_(params.Any()) {
   if (!enabled_) return;
-  max_factor_ = FactorOf(params_.max_db, exponent);
   for (size_t code = 0; code < factors_.size(); ++code) {
     factors_[code] = static_cast<float>(FactorOf(static_cast<double>(code) * kCodeDb, exponent));
   }
@@ -94,8 +96,10 @@ const CellScale& CrossingLossMap::CellsOf(int ap_index) const {
       if (!map_->IsFree(cell)) continue;
       const double loss_db = Sum(index->second, ap.position.head<2>(),
                                  Eigen::Vector2d(map_->CellX(ix), map_->CellY(iy)));
-      cells->codes[cell - map_->Index(cells->level_index, 0, 0)] =
+      const uint8_t code =
           static_cast<uint8_t>(std::min<long>(std::lround(loss_db / kCodeDb), 255));
+      cells->codes[cell - map_->Index(cells->level_index, 0, 0)] = code;
+      cells->max_factor = std::max(cells->max_factor, static_cast<double>(factors_[code]));
     }
   }
   return *cells;
@@ -138,8 +142,7 @@ std::vector<LevelSample> CollectLevelSamples(const Site& site, const Replay& rep
   return samples;
 }
 
-Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples,
-                                          std::span<const double> candidate_caps_db) {
+Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples) {
   // Columns: a level at 1 m per radio, then n, then one loss per wall or obstacle kind crossed.
   std::map<std::pair<int, BandFamily>, int> radios;
   for (const LevelSample& s : samples) radios.try_emplace({s.ap_index, s.family}, radios.size());
@@ -182,82 +185,67 @@ Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const Leve
                    [](const LevelSample& s) { return s.distance_m > 1.0; })) {
     return MakeError(ErrorCode::kInvalidArgument, "every scan level is within 1 m of its AP");
   }
-  auto crossed_db = [&](size_t i, const Eigen::VectorXd& theta) {
-    double sum = 0.0;
-    for (size_t k = 0; k < counts[i].size(); ++k) sum += counts[i][k] * theta(radio_count + 1 + k);
-    return sum;
-  };
 
-  double best_scale = std::numeric_limits<double>::infinity();
-  for (double cap_db : candidate_caps_db) {
-    Eigen::VectorXd theta = Eigen::VectorXd::Zero(columns);
-    theta(radio_count) = 3.0;
-    std::vector<bool> free(kinds.size(), true);  // a loss that went negative is held at 0
-    std::vector<double> weights(samples.size(), 1.0);
-    double scale_db = 0.0;
-    std::vector<double> residuals(samples.size());
-    for (int iteration = 0; iteration < 30; ++iteration) {
-      Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(columns, columns);
-      Eigen::VectorXd rhs = Eigen::VectorXd::Zero(columns);
-      Eigen::VectorXd row(columns);
-      for (size_t i = 0; i < samples.size(); ++i) {
-        const LevelSample& s = samples[i];
-        row.setZero();
-        row(radios.at({s.ap_index, s.family})) = 1.0;
-        row(radio_count) = -10.0 * std::log10(std::max(s.distance_m, 1.0));
-        double target = s.level_dbm;
-        if (crossed_db(i, theta) > cap_db) {
-          target += cap_db;  // capped: the losses do not move this level
-        } else {
-          for (size_t k = 0; k < counts[i].size(); ++k) {
-            if (free[k]) row(radio_count + 1 + k) = -counts[i][k];
-          }
-        }
-        normal.noalias() += weights[i] * row * row.transpose();
-        rhs.noalias() += weights[i] * target * row;
+  // Iteratively reweighted least squares, from no losses and n = 3.
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(columns);
+  theta(radio_count) = 3.0;
+  std::vector<bool> free(kinds.size(), true);  // a loss that went negative is held at 0
+  std::vector<double> weights(samples.size(), 1.0);
+  std::vector<double> magnitudes(samples.size());
+  double scale_db = 0.0;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(columns, columns);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(columns);
+    Eigen::VectorXd row(columns);
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const LevelSample& s = samples[i];
+      row.setZero();
+      row(radios.at({s.ap_index, s.family})) = 1.0;
+      row(radio_count) = -10.0 * std::log10(std::max(s.distance_m, 1.0));
+      for (size_t k = 0; k < counts[i].size(); ++k) {
+        if (free[k]) row(radio_count + 1 + k) = -counts[i][k];
       }
-      for (size_t k = 0; k < kinds.size(); ++k) {
-        if (!free[k]) normal(radio_count + 1 + k, radio_count + 1 + k) = 1.0;  // theta_k = 0
-      }
-      theta = normal.ldlt().solve(rhs);
-      for (size_t k = 0; k < kinds.size(); ++k) {
-        if (theta(radio_count + 1 + k) < 0.0) free[k] = false;
-        if (!free[k]) theta(radio_count + 1 + k) = 0.0;
-      }
-      for (size_t i = 0; i < samples.size(); ++i) {
-        const LevelSample& s = samples[i];
-        residuals[i] = s.level_dbm - theta(radios.at({s.ap_index, s.family})) +
-                       10.0 * theta(radio_count) * std::log10(std::max(s.distance_m, 1.0)) +
-                       std::min(crossed_db(i, theta), cap_db);
-      }
-      std::vector<double> magnitudes(residuals.size());
-      for (size_t i = 0; i < residuals.size(); ++i) magnitudes[i] = std::fabs(residuals[i]);
-      scale_db = std::max(1.4826 * Median(magnitudes), 1e-3);
-      const double huber_db = 1.345 * scale_db;
-      for (size_t i = 0; i < samples.size(); ++i) {
-        weights[i] = magnitudes[i] <= huber_db ? 1.0 : huber_db / magnitudes[i];
-      }
+      normal.noalias() += weights[i] * row * row.transpose();
+      rhs.noalias() += weights[i] * s.level_dbm * row;
     }
-    if (!theta.allFinite()) continue;
-    if (scale_db < best_scale) {
-      best_scale = scale_db;
-      fit.exponent = theta(radio_count);
-      fit.losses = CrossingLossParams{};
-      fit.losses.max_db = cap_db;
-      for (size_t k = 0; k < kinds.size(); ++k) {
-        const double db = std::min(theta(radio_count + 1 + k), 60.0);  // what the config takes
-        if (kinds[k].empty()) {
-          fit.losses.wall_db = db;
-        } else {
-          fit.losses.obstacle_edge_db[kinds[k]] = db;
-        }
+    for (size_t k = 0; k < kinds.size(); ++k) {
+      if (!free[k]) normal(radio_count + 1 + k, radio_count + 1 + k) = 1.0;  // theta_k = 0
+    }
+    theta = normal.ldlt().solve(rhs);
+    for (size_t k = 0; k < kinds.size(); ++k) {
+      if (theta(radio_count + 1 + k) < 0.0) free[k] = false;
+      if (!free[k]) theta(radio_count + 1 + k) = 0.0;
+    }
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const LevelSample& s = samples[i];
+      double crossed_db = 0.0;
+      for (size_t k = 0; k < counts[i].size(); ++k) {
+        crossed_db += counts[i][k] * theta(radio_count + 1 + k);
       }
-      fit.residual_sd_db = scale_db;
+      magnitudes[i] = std::fabs(
+          s.level_dbm - theta(radios.at({s.ap_index, s.family})) +
+          10.0 * theta(radio_count) * std::log10(std::max(s.distance_m, 1.0)) + crossed_db);
+    }
+    scale_db = std::max(1.4826 * Median(magnitudes), 1e-3);
+    const double huber_db = 1.345 * scale_db;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      weights[i] = magnitudes[i] <= huber_db ? 1.0 : huber_db / magnitudes[i];
     }
   }
-  if (!std::isfinite(best_scale)) {
+  if (!theta.allFinite()) {
     return MakeError(ErrorCode::kInvalidArgument, "the crossing-loss fit did not converge");
   }
+  fit.exponent = theta(radio_count);
+  fit.losses.max_db = kNoCapDb;
+  for (size_t k = 0; k < kinds.size(); ++k) {
+    const double db = std::min(theta(radio_count + 1 + k), kNoCapDb);  // what the config takes
+    if (kinds[k].empty()) {
+      fit.losses.wall_db = db;
+    } else {
+      fit.losses.obstacle_edge_db[kinds[k]] = db;
+    }
+  }
+  fit.residual_sd_db = scale_db;
   fit.levels = samples.size();
   fit.radios = radios.size();
   return fit;

@@ -28,10 +28,13 @@
 
 namespace rttloc::core {
 
+// The largest loss and cap the configuration takes (dB): a cap this high is none.
+inline constexpr double kNoCapDb = 60.0;
+
 struct CrossingLossParams {
   double wall_db = 0.0;                            // per wall crossed
   std::map<std::string, double> obstacle_edge_db;  // per edge of an obstacle of that kind crossed
-  double max_db = 20.0;                            // the sum is capped here
+  double max_db = kNoCapDb;                        // the sum is capped here
 
   bool Any() const;  // some loss is positive
   Result<void> Validate() const;
@@ -43,6 +46,7 @@ struct CellScale {
   int level_index = 0;
   std::vector<uint8_t> codes;      // one per cell of the level, GridMap order
   const float* factors = nullptr;  // 256 entries
+  double max_factor = 1.0;         // the largest of its cells': rate vectors must reach this far
 };
 
 class CrossingLossMap {
@@ -57,8 +61,6 @@ class CrossingLossMap {
   double LossDb(int ap_index, const Eigen::Vector2d& xy, int level_id) const;
   // Every cell's loss from AP `ap_index`, computed on first use and kept.
   const CellScale& CellsOf(int ap_index) const;
-  // The largest factor any cell can have: rate vectors must reach this much further.
-  double max_factor() const { return max_factor_; }
 
  private:
   double Sum(const ObstacleIndex& index, const Eigen::Vector2d& from,
@@ -68,7 +70,6 @@ class CrossingLossMap {
   const GridMap* map_ = nullptr;
   CrossingLossParams params_;
   bool enabled_ = false;
-  double max_factor_ = 1.0;
   std::map<int, ObstacleIndex> indexes_;  // per level id
   std::array<float, 256> factors_{};
   mutable std::map<int, std::unique_ptr<CellScale>> cells_;
@@ -101,10 +102,11 @@ struct CrossingLossFit {
 };
 
 // Robust (Huber) least squares of the levels on their paths: each radio's level at 1 m, the
-// exponent n and every loss crossed, losses held at 0 or above; the cap is the one of
-// `candidate_caps_db` that leaves the smallest robust spread.
-Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples,
-                                          std::span<const double> candidate_caps_db);
+// exponent n and every loss crossed, losses held at 0 or above. The fit has no cap (max_db is
+// kNoCapDb): with one, the least squares have optima where a loss is large and the paths it
+// crosses are all capped, and the robust spread hardly tells them from the right one
+// (BENCHMARKS.md, "Walls and obstacles in the RSSI model").
+Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples);
 
 }  // namespace rttloc::core
 

@@ -357,15 +357,13 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     const SiteAp& ap = site_.aps[pending.level.ap_index];
     const Eigen::Vector3d ap_m(ap.position.x(), ap.position.y(),
                                site_.AbsoluteZ(ap.level, ap.position.z()));
-    const double reach_m =
-        MaxDistanceTo(ap_m) * (crossing_loss_.enabled() ? crossing_loss_.max_factor() : 1.0);
+    const CellScale* cells =
+        crossing_loss_.enabled() ? &crossing_loss_.CellsOf(pending.level.ap_index) : nullptr;
     rates_.push_back(BuildRssiRateVector(
-        rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m, reach_m,
-        options_.rate_step_m,
+        rssi_model_, pending.level.level_dbm, p0->p0_dbm, p0->sd_db, ap_m,
+        MaxDistanceTo(ap_m) * (cells != nullptr ? cells->max_factor : 1.0), options_.rate_step_m,
         levels_alone_ ? rssi.alone_evidence_exponent : options_.evidence_exponent));
-    if (crossing_loss_.enabled()) {
-      rates_.back().cell_scale = &crossing_loss_.CellsOf(pending.level.ap_index);
-    }
+    rates_.back().cell_scale = cells;
     still_powers_.push_back(levels_alone_ ? 1.0 : StillPower());
     // Under Use=all the BSSID may be in the list already, for its range.
     if (std::find(used.begin(), used.end(), pending.bssid) == used.end()) {

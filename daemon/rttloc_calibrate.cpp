@@ -285,8 +285,7 @@ int Run(const CalibrateArgs& args) {
   }
   if (args.self) out["iterations"] = args.iterations;
   if (args.rssi) {
-    static constexpr double kCapsDb[] = {10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 60.0};
-    auto fit = core::FitCrossingLosses(sites[0], levels, kCapsDb);
+    auto fit = core::FitCrossingLosses(sites[0], levels);
     if (!fit) return Fail("--rssi: " + fit.error().ToString());
     nlohmann::json obstacles = nlohmann::json::object();
     for (const auto& [kind, db] : fit->losses.obstacle_edge_db) {

@@ -66,7 +66,8 @@ TEST(CrossingLossTest, EveryCellKeepsItsLossInQuarterDecibelsAndItsDistanceFacto
   EXPECT_NEAR(cells.factors[code], std::pow(10.0, 9.0 / 25.0), 1e-5);
   EXPECT_EQ(cells.codes[map.Index(0, open.y(), open.x())], 0);
   EXPECT_FLOAT_EQ(cells.factors[0], 1.0f);
-  EXPECT_NEAR(losses.max_factor(), std::pow(10.0, 20.0 / 25.0), 1e-9);
+  // The farthest any cell's distance is stretched: its largest loss, shelf and wall (9 dB).
+  EXPECT_NEAR(cells.max_factor, std::pow(10.0, 9.0 / 25.0), 1e-5);
 }
 
 TEST(CrossingLossTest, TheGridTakesEachCellsRateAtItsScaledDistance) {
@@ -75,8 +76,8 @@ TEST(CrossingLossTest, TheGridTakesEachCellsRateAtItsScaledDistance) {
   const CrossingLossMap losses(site, map, ShelfAndWallLosses(), 3.0);
   const RssiModel model{RssiModelParams{}};
   const Eigen::Vector3d ap = site.aps[0].position;
-  RateVector rate =
-      BuildRssiRateVector(model, -70.0, -30.0, 0.0, ap, 60.0 * losses.max_factor(), 0.1, 1.0);
+  RateVector rate = BuildRssiRateVector(model, -70.0, -30.0, 0.0, ap,
+                                        60.0 * losses.CellsOf(0).max_factor, 0.1, 1.0);
   rate.cell_scale = &losses.CellsOf(0);
   GridPosterior posterior(map);
   posterior.Update(std::vector<RateVector>{rate});
@@ -124,21 +125,20 @@ std::vector<LevelSample> DrawLevels(const Site& site, double exponent,
   return samples;
 }
 
-TEST(CrossingLossFitTest, RecoversTheExponentTheLossesAndTheCapFromLevelsAtKnownPlaces) {
+TEST(CrossingLossFitTest, RecoversTheExponentAndTheLossesFromLevelsAtKnownPlaces) {
   const Site site = ShelfAndWall();
   CrossingLossParams truth = ShelfAndWallLosses();
   truth.obstacle_edge_db.erase("table");
-  truth.max_db = 7.0;  // shelf and wall together (9 dB) are capped
+  truth.max_db = kNoCapDb;
   const std::vector<LevelSample> samples = DrawLevels(site, 2.5, truth, 1500, 3);
-  const double caps_db[] = {5.0, 7.0, 10.0, 20.0};
-  const auto fit = FitCrossingLosses(site, samples, caps_db);
+  const auto fit = FitCrossingLosses(site, samples);
   ASSERT_TRUE(fit.has_value()) << fit.error().ToString();
   EXPECT_NEAR(fit->exponent, 2.5, 0.1);
   EXPECT_NEAR(fit->losses.wall_db, 6.0, 0.6);
   ASSERT_EQ(fit->losses.obstacle_edge_db.count("shelf"), 1u);
   EXPECT_NEAR(fit->losses.obstacle_edge_db.at("shelf"), 1.5, 0.3);
-  EXPECT_DOUBLE_EQ(fit->losses.max_db, 7.0);
-  EXPECT_NEAR(fit->residual_sd_db, 3.0, 0.5);  // the wild 5% do not widen it
+  EXPECT_DOUBLE_EQ(fit->losses.max_db, kNoCapDb);  // the fit has no cap
+  EXPECT_NEAR(fit->residual_sd_db, 3.0, 0.5);      // the wild 5% do not widen it
   EXPECT_EQ(fit->radios, 2u);
   EXPECT_GT(fit->wall_crossings, 100u);
   EXPECT_GT(fit->obstacle_edge_crossings.at("shelf"), 100u);
@@ -149,8 +149,7 @@ TEST(CrossingLossFitTest, ALossThatIsNotThereIsHeldAtZeroNotFittedBelowIt) {
   CrossingLossParams truth;
   truth.obstacle_edge_db["shelf"] = 2.0;  // the wall costs nothing
   const std::vector<LevelSample> samples = DrawLevels(site, 3.0, truth, 1500, 5);
-  const double caps_db[] = {20.0};
-  const auto fit = FitCrossingLosses(site, samples, caps_db);
+  const auto fit = FitCrossingLosses(site, samples);
   ASSERT_TRUE(fit.has_value()) << fit.error().ToString();
   EXPECT_GE(fit->losses.wall_db, 0.0);
   EXPECT_LT(fit->losses.wall_db, 0.5);
@@ -160,8 +159,7 @@ TEST(CrossingLossFitTest, ALossThatIsNotThereIsHeldAtZeroNotFittedBelowIt) {
 TEST(CrossingLossFitTest, TooFewLevelsAreRefusedWithTheCounts) {
   const Site site = ShelfAndWall();
   const std::vector<LevelSample> samples = DrawLevels(site, 3.0, ShelfAndWallLosses(), 3, 1);
-  const double caps_db[] = {20.0};
-  const auto fit = FitCrossingLosses(site, samples, caps_db);
+  const auto fit = FitCrossingLosses(site, samples);
   ASSERT_FALSE(fit.has_value());
   EXPECT_NE(fit.error().ToString().find("cannot fit"), std::string::npos) << fit.error().ToString();
 }

@@ -109,7 +109,7 @@ with tempfile.TemporaryDirectory() as work:
     shelf = rssi["obstacles"]["shelf"]
     check(shelf["edges_crossed"] > 1000 and abs(shelf["loss_db"] - 0.6) < 0.25 and
           2.0 < rssi["PathLossExponent"] < 2.8 and rssi["walls_crossed"] > 0 and
-          rssi["MaxCrossingLossDb"] in (10, 15, 20, 25, 30, 40, 60) and
+          rssi["MaxCrossingLossDb"] == 60 and
           rssi["levels"] > 300 and rssi["ShadowingDb"] > 0,
           f"calibrate --rssi fits the shelves' loss ({shelf['loss_db']:.2f} dB per face) and the "
           f"exponent ({rssi['PathLossExponent']:.2f})")
