@@ -26,6 +26,16 @@ class ScopedFlushDenormals {
 #endif
 };
 
+// r at fractional table index u, linearly interpolated; u below last_f keeps k + 1 in the table.
+inline float RateAt(const float* __restrict table, float u, float last_f) {
+  u = u < last_f ? u : last_f;
+  const int k = static_cast<int>(u);
+  const float fraction = u - static_cast<float>(k);
+  const float a = table[k];
+  const float b = table[k + 1];
+  return a + fraction * (b - a);
+}
+
 // row[i] *= r(sqrt(dx2[i] + c)), r interpolated from `table` (last index `last`). Written so that
 // the compiler vectorises it; the two table reads stay scalar loads, which measured faster here
 // than AVX2 or AVX-512 gathers. target_clones adds an AVX2 copy chosen at load time where the CPU
@@ -35,15 +45,9 @@ __attribute__((target_clones("avx2", "default")))
 #endif
 void MultiplyRow(float* __restrict row, const float* __restrict dx2_m2, int count, float c_m2,
                  const float* __restrict table, int last, float inverse_step) {
-  const float last_f = static_cast<float>(last) - 0.001f;  // keeps k + 1 <= last
+  const float last_f = static_cast<float>(last) - 0.001f;
   for (int i = 0; i < count; ++i) {
-    float u = __builtin_sqrtf(dx2_m2[i] + c_m2) * inverse_step;
-    u = u < last_f ? u : last_f;
-    const int k = static_cast<int>(u);
-    const float fraction = u - static_cast<float>(k);
-    const float a = table[k];
-    const float b = table[k + 1];
-    row[i] *= a + fraction * (b - a);
+    row[i] *= RateAt(table, __builtin_sqrtf(dx2_m2[i] + c_m2) * inverse_step, last_f);
   }
 }
 
@@ -53,13 +57,8 @@ void MultiplyRowScaled(float* __restrict row, const float* __restrict dx2_m2,
                        float c_m2, const float* __restrict table, int last, float inverse_step) {
   const float last_f = static_cast<float>(last) - 0.001f;
   for (int i = 0; i < count; ++i) {
-    float u = __builtin_sqrtf(dx2_m2[i] + c_m2) * factors[codes[i]] * inverse_step;
-    u = u < last_f ? u : last_f;
-    const int k = static_cast<int>(u);
-    const float fraction = u - static_cast<float>(k);
-    const float a = table[k];
-    const float b = table[k + 1];
-    row[i] *= a + fraction * (b - a);
+    row[i] *=
+        RateAt(table, __builtin_sqrtf(dx2_m2[i] + c_m2) * factors[codes[i]] * inverse_step, last_f);
   }
 }
 
