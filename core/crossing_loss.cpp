@@ -10,8 +10,7 @@
 namespace rttloc::core {
 namespace {
 
-constexpr double kCodeDb = 0.25;     // CellScale code resolution
-constexpr double kCapMargin = 0.05;  // how much smaller a capped fit's spread must be
+constexpr double kCodeDb = 0.25;  // CellScale code resolution
 
 double FactorOf(double loss_db, double exponent) {
   return std::pow(10.0, loss_db / (10.0 * exponent));

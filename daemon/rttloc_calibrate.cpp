@@ -259,7 +259,10 @@ int Run(const CalibrateArgs& args) {
         levels.insert(levels.end(), heard.begin(), heard.end());
       }
     }
-    if (samples.empty() && !args.rssi) return Fail("no successful ranges at times with truth");
+    // Scan levels alone can be fitted (--rssi), but nothing else can.
+    const bool levels_only = args.rssi && !args.model && !args.walk && args.out.empty() &&
+                             args.points_tolerance_m <= 0.0;
+    if (samples.empty() && !levels_only) return Fail("no successful ranges at times with truth");
     if (args.model) {
       auto fit = core::FitTwoSidedModel(samples, two_sided);
       if (!fit) return Fail(fit.error().ToString());

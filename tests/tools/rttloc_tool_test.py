@@ -120,6 +120,14 @@ with tempfile.TemporaryDirectory() as work:
                                  "--no-ftm", "--config", fitted_conf).stdout)
     check(with_losses["fixes"] > 0 and "ObstacleLossDb=" in lines,
           "calibrate --rssi prints rttlocd.conf lines that evaluate --config takes")
+    # A NIC without FTM walked with truth: scan levels and no ranges.
+    levels_only = json.loads(run("calibrate", "--rssi", "--site", site, "--replay", scans_only,
+                                 "--json").stdout)
+    check(levels_only["rssi"] == rssi and "offsets" not in levels_only,
+          "calibrate --rssi fits a recording without ranges, as it does with them")
+    expect_error(["calibrate", "--rssi", "--site", site, "--replay", scans_only, "--out",
+                  os.path.join(work, "never.site.json")],
+                 ["no successful ranges"], "calibrate --rssi --out without ranges is refused")
 
     blind = os.path.join(work, "blind")
     run("simulate", "--scenario", "boxstore", "--out", blind, "--seconds", "30", "--no-offsets")
