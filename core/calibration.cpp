@@ -190,6 +190,19 @@ int KnownPointIndex::Of(const Eigen::Vector3d& position_m, int level) {
   return points_.emplace(key, static_cast<int>(points_.size())).first->second;
 }
 
+std::map<MacAddress, size_t> ApIndexByBssid(const Site& site) {
+  std::map<MacAddress, size_t> aps;
+  for (size_t i = 0; i < site.aps.size(); ++i) {
+    for (const MacAddress& bssid : site.aps[i].bssids) aps[bssid] = i;
+  }
+  return aps;
+}
+
+Eigen::Vector3d DeviceAtTruth(const Site& site, const TruthEvent& truth, double device_height_m) {
+  return {truth.position.x(), truth.position.y(),
+          site.AbsoluteZ(truth.level, truth.has_z ? truth.position.z() : device_height_m)};
+}
+
 std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const Replay& replay,
                                                          double device_height_m, int group,
                                                          KnownPointIndex* points) {
@@ -197,16 +210,11 @@ std::vector<CalibrationSample> CollectCalibrationSamples(const Site& site, const
   if (!points) points = &own_points;
   std::vector<CalibrationSample> samples;
   const TruthTrack truth(replay.truth);
-  std::map<MacAddress, size_t> aps;  // to the index in site.aps
-  for (size_t i = 0; i < site.aps.size(); ++i) {
-    for (const MacAddress& bssid : site.aps[i].bssids) aps[bssid] = i;
-  }
+  const std::map<MacAddress, size_t> aps = ApIndexByBssid(site);
   for (const RangeEvent& event : replay.ranges) {
     const std::optional<TruthEvent> where = truth.TruthAt(event.t_s);
     if (!where) continue;
-    const Eigen::Vector3d device(
-        where->position.x(), where->position.y(),
-        site.AbsoluteZ(where->level, where->has_z ? where->position.z() : device_height_m));
+    const Eigen::Vector3d device = DeviceAtTruth(site, *where, device_height_m);
     for (const RangeResult& result : event.results) {
       if (result.status != RangeStatus::kSuccess) continue;
       auto it = aps.find(result.bssid);

@@ -41,6 +41,12 @@ class KnownPointIndex {
   std::map<std::tuple<long, long, long, int>, int> points_;
 };
 
+// The index in site.aps of the AP each BSSID belongs to.
+std::map<MacAddress, size_t> ApIndexByBssid(const Site& site);
+// A device at `truth`, in absolute 3-D: at the truth's height, or `device_height_m` above the floor
+// where the truth gives none.
+Eigen::Vector3d DeviceAtTruth(const Site& site, const TruthEvent& truth, double device_height_m);
+
 // One sample per successful result of `replay` at a time its truth lines cover; the device is at
 // the truth's height, or `device_height_m` above the floor where the truth gives none. Samples
 // taken at one truth position share a `point` number (the survey's known points), numbered by

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/calibration.h"
 #include "core/evaluation.h"
 
 namespace rttloc::core {
@@ -106,18 +107,13 @@ const CellScale& CrossingLossMap::CellsOf(int ap_index) const {
 
 std::vector<LevelSample> CollectLevelSamples(const Site& site, const Replay& replay,
                                              double device_height_m) {
-  std::map<MacAddress, int> aps;
-  for (size_t i = 0; i < site.aps.size(); ++i) {
-    for (const MacAddress& bssid : site.aps[i].bssids) aps[bssid] = static_cast<int>(i);
-  }
+  const std::map<MacAddress, size_t> aps = ApIndexByBssid(site);
   const TruthTrack truth(replay.truth);
   std::vector<LevelSample> samples;
   for (const ScanEvent& scan : replay.scans) {
     const std::optional<TruthEvent> where = truth.TruthAt(scan.t_s);
     if (!where) continue;
-    const Eigen::Vector3d device(
-        where->position.x(), where->position.y(),
-        site.AbsoluteZ(where->level, where->has_z ? where->position.z() : device_height_m));
+    const Eigen::Vector3d device = DeviceAtTruth(site, *where, device_height_m);
     std::map<std::pair<int, BandFamily>, std::pair<double, int>> sums;  // level sum, count
     for (size_t i = 0; i < scan.bss.size(); ++i) {
       const ScanBss& bss = scan.bss[i];
@@ -126,7 +122,7 @@ std::vector<LevelSample> CollectLevelSamples(const Site& site, const Replay& rep
       auto ap = aps.find(bss.bssid);
       const std::optional<SubBand> band = SubBandFromFrequency(bss.freq_mhz);
       if (ap == aps.end() || !band) continue;
-      auto& sum = sums[{ap->second, FamilyOf(*band)}];
+      auto& sum = sums[{static_cast<int>(ap->second), FamilyOf(*band)}];
       sum.first += bss.signal_dbm;
       ++sum.second;
     }
