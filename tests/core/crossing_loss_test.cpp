@@ -93,9 +93,9 @@ TEST(CrossingLossTest, TheGridTakesEachCellsRateAtItsScaledDistance) {
     const Eigen::Vector2i cell = map.CellOf(xy);
     return static_cast<double>(posterior.values()[map.Index(0, cell.y(), cell.x())]);
   };
-  const Eigen::Vector2d open(14.1, 18.6), walled(30.1, 6.1), beyond(30.1, 18.1);
-  EXPECT_NEAR(value(walled) / value(open), expected(walled) / expected(open), 1e-4);
-  EXPECT_NEAR(value(beyond) / value(open), expected(beyond) / expected(open), 1e-4);
+  const Eigen::Vector2d shelved(14.1, 18.6), walled(30.1, 6.1), beyond(30.1, 18.1);
+  EXPECT_NEAR(value(walled) / value(shelved), expected(walled) / expected(shelved), 1e-4);
+  EXPECT_NEAR(value(beyond) / value(shelved), expected(beyond) / expected(shelved), 1e-4);
   // The factors are not all 1: the walled cell's rate is not the one at its plain distance.
   const Eigen::Vector2i cell = map.CellOf(walled);
   const double plain_m =
