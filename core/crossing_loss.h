@@ -51,7 +51,6 @@ struct CellScale {
 
 class CrossingLossMap {
  public:
-  CrossingLossMap() = default;
   // `exponent` is the path-loss exponent n the losses are folded into the distance with.
   CrossingLossMap(const Site& site, const GridMap& map, const CrossingLossParams& params,
                   double exponent);
