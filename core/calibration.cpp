@@ -10,6 +10,7 @@
 
 #include "core/evaluation.h"
 #include "core/nelder_mead.h"
+#include "core/split_mix64.h"
 
 namespace rttloc::core {
 namespace {
@@ -34,21 +35,6 @@ double NegativeLogLikelihood(const std::vector<const CalibrationSample*>& sample
   }
   return total;
 }
-
-// splitmix64: the same draws on every platform.
-class SplitMix64 {
- public:
-  explicit SplitMix64(uint64_t seed) : state_(seed * 0x9e3779b97f4a7c15ull + 1) {}
-  uint64_t Next() {
-    uint64_t z = (state_ += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-
- private:
-  uint64_t state_;
-};
 
 double Median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
