@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "core/calibration.h"
 #include "core/evaluation.h"
+#include "core/split_mix64.h"
 
 namespace rttloc::core {
 namespace {
@@ -137,28 +139,139 @@ std::vector<LevelSample> CollectLevelSamples(const Site& site, const Replay& rep
   return samples;
 }
 
-Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples) {
-  // Columns: a level at 1 m per radio, then n, then one loss per wall or obstacle kind crossed.
+namespace {
+
+// The regression behind FitCrossingLosses: one row per level, columns a level at 1 m per radio,
+// then n, then one loss per kind crossed.
+struct LossDesign {
+  struct Row {
+    int radio = 0;
+    double log_distance = 0.0;   // -10 log10(max(d, 1 m))
+    std::vector<double> counts;  // crossings per kind; may be shorter than kinds
+    double level_dbm = 0.0;
+    size_t cluster = 0;
+  };
+  int radio_count = 0;
+  std::vector<std::string> kinds;  // "" is the walls
+  std::vector<Row> rows;
+
+  int columns() const { return radio_count + 1 + static_cast<int>(kinds.size()); }
+};
+
+struct LossSolution {
+  Eigen::VectorXd theta;
+  double scale_db = 0.0;
+  std::vector<bool> crossed;  // per kind: some row counted crosses it
+};
+
+// Iteratively reweighted (Huber) least squares, each row counted `multiplicity` times. A loss that
+// goes negative is held at 0 from then on; a column no counted row touches is held at 0.
+LossSolution SolveLosses(const LossDesign& design, const std::vector<int>& multiplicity) {
+  const int columns = design.columns();
+  const int first_loss = design.radio_count + 1;
+  const size_t kinds = design.kinds.size();
+  LossSolution solution;
+  solution.theta = Eigen::VectorXd::Zero(columns);
+  solution.crossed.assign(kinds, false);
+  std::vector<bool> free(kinds, true);
+  std::vector<double> weights(design.rows.size(), 1.0);
+  std::vector<double> magnitudes(design.rows.size());
+  std::vector<double> counted;  // magnitudes, each as often as its row is counted
+  std::vector<int> index;       // a row's non-zero columns
+  std::vector<double> value;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(columns, columns);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(columns);
+    for (size_t i = 0; i < design.rows.size(); ++i) {
+      if (multiplicity[i] == 0) continue;
+      const LossDesign::Row& row = design.rows[i];
+      index.assign({row.radio, design.radio_count});
+      value.assign({1.0, row.log_distance});
+      for (size_t k = 0; k < row.counts.size(); ++k) {
+        if (row.counts[k] == 0.0 || !free[k]) continue;
+        index.push_back(first_loss + static_cast<int>(k));
+        value.push_back(-row.counts[k]);
+        solution.crossed[k] = true;
+      }
+      const double weight = weights[i] * multiplicity[i];
+      for (size_t a = 0; a < index.size(); ++a) {
+        rhs(index[a]) += weight * row.level_dbm * value[a];
+        for (size_t b = 0; b < index.size(); ++b) {
+          normal(index[a], index[b]) += weight * value[a] * value[b];
+        }
+      }
+    }
+    for (int c = 0; c < columns; ++c) {
+      if (normal(c, c) == 0.0) normal(c, c) = 1.0;  // theta_c = 0
+    }
+    solution.theta = normal.ldlt().solve(rhs);
+    for (size_t k = 0; k < kinds; ++k) {
+      double& loss_db = solution.theta(first_loss + static_cast<int>(k));
+      if (loss_db < 0.0) free[k] = false;
+      if (!free[k]) loss_db = 0.0;
+    }
+    counted.clear();
+    for (size_t i = 0; i < design.rows.size(); ++i) {
+      const LossDesign::Row& row = design.rows[i];
+      double crossed_db = 0.0;
+      for (size_t k = 0; k < row.counts.size(); ++k) {
+        crossed_db += row.counts[k] * solution.theta(first_loss + static_cast<int>(k));
+      }
+      magnitudes[i] = std::fabs(row.level_dbm - solution.theta(row.radio) -
+                                solution.theta(design.radio_count) * row.log_distance + crossed_db);
+      counted.insert(counted.end(), static_cast<size_t>(multiplicity[i]), magnitudes[i]);
+    }
+    solution.scale_db = std::max(1.4826 * Median(counted), 1e-3);
+    const double huber_db = 1.345 * solution.scale_db;
+    for (size_t i = 0; i < design.rows.size(); ++i) {
+      weights[i] = magnitudes[i] <= huber_db ? 1.0 : huber_db / magnitudes[i];
+    }
+  }
+  return solution;
+}
+
+LossInterval PercentileInterval(std::vector<double> draws) {
+  std::sort(draws.begin(), draws.end());
+  return {PercentileOfSorted(draws, 0.025), PercentileOfSorted(draws, 0.975)};
+}
+
+}  // namespace
+
+Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples,
+                                          int bootstrap_draws, uint64_t seed) {
+  if (samples.empty()) {
+    return MakeError(ErrorCode::kInvalidArgument, "no scan level of the site's APs with truth");
+  }
+  LossDesign design;
   std::map<std::pair<int, BandFamily>, int> radios;
   for (const LevelSample& s : samples) radios.try_emplace({s.ap_index, s.family}, radios.size());
+  design.radio_count = static_cast<int>(radios.size());
   std::map<int, ObstacleIndex> indexes;
   for (const Floor& floor : site.floors) indexes.try_emplace(floor.level, site, floor.level);
-  std::vector<std::string> kinds;  // "" is the walls
-  std::vector<std::vector<double>> counts(samples.size());
+  std::map<std::tuple<int, int64_t, int64_t, int>, size_t> clusters;
   CrossingLossFit fit;
-  for (size_t i = 0; i < samples.size(); ++i) {
-    const LevelSample& s = samples[i];
+  for (const LevelSample& s : samples) {
+    LossDesign::Row& row = design.rows.emplace_back();
+    row.radio = radios.at({s.ap_index, s.family});
+    row.log_distance = -10.0 * std::log10(std::max(s.distance_m, 1.0));
+    row.level_dbm = s.level_dbm;
+    const auto cell = [](double v_m) {
+      return static_cast<int64_t>(std::floor(v_m / kLevelClusterCellM));
+    };
+    row.cluster =
+        clusters.try_emplace({s.ap_index, cell(s.xy.x()), cell(s.xy.y()), s.level}, clusters.size())
+            .first->second;
     const SiteAp& ap = site.aps[s.ap_index];
     auto index = indexes.find(s.level);
     if (ap.level != s.level || index == indexes.end()) continue;
     const Crossings crossings = index->second.Cross(ap.position.head<2>(), s.xy);
     auto add = [&](const std::string& kind, int n) {
       if (n == 0) return;
-      auto it = std::find(kinds.begin(), kinds.end(), kind);
-      const size_t k = static_cast<size_t>(it - kinds.begin());
-      if (it == kinds.end()) kinds.push_back(kind);
-      if (counts[i].size() <= k) counts[i].resize(k + 1, 0.0);
-      counts[i][k] += n;
+      auto it = std::find(design.kinds.begin(), design.kinds.end(), kind);
+      const size_t k = static_cast<size_t>(it - design.kinds.begin());
+      if (it == design.kinds.end()) design.kinds.push_back(kind);
+      if (row.counts.size() <= k) row.counts.resize(k + 1, 0.0);
+      row.counts[k] += n;
     };
     add("", crossings.wall_segments);
     fit.wall_crossings += crossings.wall_segments;
@@ -169,8 +282,7 @@ Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const Leve
       }
     }
   }
-  const int radio_count = static_cast<int>(radios.size());
-  const int columns = radio_count + 1 + static_cast<int>(kinds.size());
+  const int columns = design.columns();
   if (samples.size() < static_cast<size_t>(columns) + 10) {
     return MakeError(ErrorCode::kInvalidArgument,
                      std::to_string(samples.size()) + " scan levels with truth cannot fit " +
@@ -181,68 +293,56 @@ Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const Leve
     return MakeError(ErrorCode::kInvalidArgument, "every scan level is within 1 m of its AP");
   }
 
-  // Iteratively reweighted least squares, from no losses and n = 3.
-  Eigen::VectorXd theta = Eigen::VectorXd::Zero(columns);
-  theta(radio_count) = 3.0;
-  std::vector<bool> free(kinds.size(), true);  // a loss that went negative is held at 0
-  std::vector<double> weights(samples.size(), 1.0);
-  std::vector<double> magnitudes(samples.size());
-  double scale_db = 0.0;
-  for (int iteration = 0; iteration < 30; ++iteration) {
-    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(columns, columns);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(columns);
-    Eigen::VectorXd row(columns);
-    for (size_t i = 0; i < samples.size(); ++i) {
-      const LevelSample& s = samples[i];
-      row.setZero();
-      row(radios.at({s.ap_index, s.family})) = 1.0;
-      row(radio_count) = -10.0 * std::log10(std::max(s.distance_m, 1.0));
-      for (size_t k = 0; k < counts[i].size(); ++k) {
-        if (free[k]) row(radio_count + 1 + k) = -counts[i][k];
-      }
-      normal.noalias() += weights[i] * row * row.transpose();
-      rhs.noalias() += weights[i] * s.level_dbm * row;
-    }
-    for (size_t k = 0; k < kinds.size(); ++k) {
-      if (!free[k]) normal(radio_count + 1 + k, radio_count + 1 + k) = 1.0;  // theta_k = 0
-    }
-    theta = normal.ldlt().solve(rhs);
-    for (size_t k = 0; k < kinds.size(); ++k) {
-      if (theta(radio_count + 1 + k) < 0.0) free[k] = false;
-      if (!free[k]) theta(radio_count + 1 + k) = 0.0;
-    }
-    for (size_t i = 0; i < samples.size(); ++i) {
-      const LevelSample& s = samples[i];
-      double crossed_db = 0.0;
-      for (size_t k = 0; k < counts[i].size(); ++k) {
-        crossed_db += counts[i][k] * theta(radio_count + 1 + k);
-      }
-      magnitudes[i] = std::fabs(
-          s.level_dbm - theta(radios.at({s.ap_index, s.family})) +
-          10.0 * theta(radio_count) * std::log10(std::max(s.distance_m, 1.0)) + crossed_db);
-    }
-    scale_db = std::max(1.4826 * Median(magnitudes), 1e-3);
-    const double huber_db = 1.345 * scale_db;
-    for (size_t i = 0; i < samples.size(); ++i) {
-      weights[i] = magnitudes[i] <= huber_db ? 1.0 : huber_db / magnitudes[i];
-    }
-  }
-  if (!theta.allFinite()) {
+  const LossSolution solution = SolveLosses(design, std::vector<int>(design.rows.size(), 1));
+  if (!solution.theta.allFinite()) {
     return MakeError(ErrorCode::kInvalidArgument, "the crossing-loss fit did not converge");
   }
-  fit.exponent = theta(radio_count);
+  const int first_loss = design.radio_count + 1;
+  fit.exponent = solution.theta(design.radio_count);
   fit.losses.max_db = kNoCapDb;
-  for (size_t k = 0; k < kinds.size(); ++k) {
-    const double db = std::min(theta(radio_count + 1 + k), kNoCapDb);  // what the config takes
-    if (kinds[k].empty()) {
-      fit.losses.wall_db = db;
-    } else {
-      fit.losses.obstacle_edge_db[kinds[k]] = db;
-    }
+  const auto set_loss = [&](const std::string& kind, double db) {
+    (kind.empty() ? fit.losses.wall_db : fit.losses.obstacle_edge_db[kind]) = db;
+  };
+  for (size_t k = 0; k < design.kinds.size(); ++k) {
+    // What the config takes.
+    set_loss(design.kinds[k], std::min(solution.theta(first_loss + static_cast<int>(k)), kNoCapDb));
   }
-  fit.residual_sd_db = scale_db;
+  fit.residual_sd_db = solution.scale_db;
   fit.levels = samples.size();
   fit.radios = radios.size();
+  fit.clusters = clusters.size();
+  if (bootstrap_draws <= 0 || clusters.size() < kLossBootstrapMinClusters) return fit;
+
+  SplitMix64 random(seed);
+  std::vector<int> cluster_draws(clusters.size());
+  std::vector<int> multiplicity(design.rows.size());
+  std::vector<double> exponents;
+  std::vector<std::vector<double>> losses(design.kinds.size());
+  for (int draw = 0; draw < bootstrap_draws; ++draw) {
+    std::fill(cluster_draws.begin(), cluster_draws.end(), 0);
+    for (size_t i = 0; i < clusters.size(); ++i) ++cluster_draws[random.Next() % clusters.size()];
+    for (size_t i = 0; i < design.rows.size(); ++i) {
+      multiplicity[i] = cluster_draws[design.rows[i].cluster];
+    }
+    const LossSolution resampled = SolveLosses(design, multiplicity);
+    if (!resampled.theta.allFinite()) continue;
+    exponents.push_back(resampled.theta(design.radio_count));
+    for (size_t k = 0; k < design.kinds.size(); ++k) {
+      if (resampled.crossed[k])
+        losses[k].push_back(resampled.theta(first_loss + static_cast<int>(k)));
+    }
+  }
+  const size_t enough = static_cast<size_t>(bootstrap_draws) / 2;
+  if (exponents.size() >= enough) fit.exponent_ci95 = PercentileInterval(exponents);
+  for (size_t k = 0; k < design.kinds.size(); ++k) {
+    if (losses[k].size() < enough) continue;
+    const LossInterval interval = PercentileInterval(losses[k]);
+    if (design.kinds[k].empty()) {
+      fit.wall_db_ci95 = interval;
+    } else {
+      fit.obstacle_edge_db_ci95[design.kinds[k]] = interval;
+    }
+  }
   return fit;
 }
 

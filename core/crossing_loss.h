@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -88,6 +89,10 @@ struct LevelSample {
 std::vector<LevelSample> CollectLevelSamples(const Site& site, const Replay& replay,
                                              double device_height_m);
 
+struct LossInterval {
+  double low = 0.0, high = 0.0;
+};
+
 struct CrossingLossFit {
   double exponent = 0.0;
   CrossingLossParams losses;
@@ -98,14 +103,30 @@ struct CrossingLossFit {
   // not fitted (its loss stays 0).
   size_t wall_crossings = 0;
   std::map<std::string, size_t> obstacle_edge_crossings;
+  // 95% percentile intervals of a bootstrap over clusters (one AP, one kLevelClusterCellM cell):
+  // the levels of one AP heard near one place share their shadowing, so they are not resampled one
+  // by one. Empty without draws or with fewer than kLossBootstrapMinClusters clusters; a kind has
+  // none if fewer than half the draws crossed it.
+  size_t clusters = 0;
+  std::optional<LossInterval> exponent_ci95;
+  std::optional<LossInterval> wall_db_ci95;
+  std::map<std::string, LossInterval> obstacle_edge_db_ci95;
 };
+
+inline constexpr int kLossBootstrapDraws = 200;
+// Wider than the ranges' kClusterCellM: shadowing stays alike over more metres than NLOS excess,
+// and 10 m cells held the simulated store's true losses less often (BENCHMARKS.md).
+inline constexpr double kLevelClusterCellM = 20.0;
+inline constexpr size_t kLossBootstrapMinClusters = 10;
 
 // Robust (Huber) least squares of the levels on their paths: each radio's level at 1 m, the
 // exponent n and every loss crossed, losses held at 0 or above. The fit has no cap (max_db is
 // kNoCapDb): with one, the least squares have optima where a loss is large and the paths it
 // crosses are all capped, and the robust spread hardly tells them from the right one
 // (BENCHMARKS.md, "Walls and obstacles in the RSSI model").
-Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples);
+Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples,
+                                          int bootstrap_draws = kLossBootstrapDraws,
+                                          uint64_t seed = 1);
 
 }  // namespace rttloc::core
 

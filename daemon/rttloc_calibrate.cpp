@@ -151,17 +151,29 @@ core::Result<nlohmann::json> ChooseWalk(const std::vector<core::Site>& sites,
 void PrintRssiFit(const nlohmann::json& rssi) {
   std::printf(
       "# RSSI path loss with walls and obstacles, robust least squares over %zu scan levels of "
-      "%zu radios (rttlocd.conf lines; ShadowingDb is the robust sd of what the fit leaves):\n",
-      rssi["levels"].get<size_t>(), rssi["radios"].get<size_t>());
+      "%zu radios (rttlocd.conf lines; ShadowingDb is the robust sd of what the fit leaves;\n"
+      "# 95%% intervals of a bootstrap over %zu clusters, one AP near one place):\n",
+      rssi["levels"].get<size_t>(), rssi["radios"].get<size_t>(), rssi["clusters"].get<size_t>());
+  const auto interval = [](const nlohmann::json& ci95) {
+    if (ci95.is_null()) return std::string("no interval (too few clusters)");
+    char text[64];
+    std::snprintf(text, sizeof(text), "95%% interval [%.2f, %.2f]", ci95[0].get<double>(),
+                  ci95[1].get<double>());
+    return std::string(text);
+  };
+  std::printf("#   exponent: %s\n", interval(rssi["PathLossExponent_ci95"]).c_str());
   std::string obstacles;
   for (const auto& [kind, entry] : rssi["obstacles"].items()) {
     char item[96];
     std::snprintf(item, sizeof(item), "%s%s:%.2f", obstacles.empty() ? "" : ",", kind.c_str(),
                   entry["loss_db"].get<double>());
     obstacles += item;
-    std::printf("#   %s: %zu edges crossed\n", kind.c_str(), entry["edges_crossed"].get<size_t>());
+    std::printf("#   %s: %zu edges crossed, dB per edge %s\n", kind.c_str(),
+                entry["edges_crossed"].get<size_t>(), interval(entry["ci95_db"]).c_str());
   }
-  std::printf("#   walls: %zu crossed\n", rssi["walls_crossed"].get<size_t>());
+  const size_t walls = rssi["walls_crossed"].get<size_t>();
+  std::printf("#   walls: %zu crossed%s%s\n", walls, walls > 0 ? ", dB per wall " : "",
+              walls > 0 ? interval(rssi["WallLossDb_ci95"]).c_str() : "");
   std::printf(
       "[Rssi]\nPathLossExponent=%.3g\nShadowingDb=%.2g\nWallLossDb=%.2f\n"
       "ObstacleLossDb=%s\nMaxCrossingLossDb=%.0f\n",
@@ -288,20 +300,35 @@ int Run(const CalibrateArgs& args) {
   }
   if (args.self) out["iterations"] = args.iterations;
   if (args.rssi) {
+    if (levels.empty() && args.self) {
+      return Fail("--rssi: no scan level of the site's APs at a confident fix (--self)");
+    }
     auto fit = core::FitCrossingLosses(sites[0], levels);
     if (!fit) return Fail("--rssi: " + fit.error().ToString());
+    const auto interval = [](const std::optional<core::LossInterval>& ci95) {
+      return ci95 ? nlohmann::json::array({ci95->low, ci95->high}) : nlohmann::json();
+    };
     nlohmann::json obstacles = nlohmann::json::object();
     for (const auto& [kind, db] : fit->losses.obstacle_edge_db) {
-      obstacles[kind] = {{"loss_db", db}, {"edges_crossed", fit->obstacle_edge_crossings[kind]}};
+      auto ci95 = fit->obstacle_edge_db_ci95.find(kind);
+      obstacles[kind] = {
+          {"loss_db", db},
+          {"ci95_db", interval(ci95 == fit->obstacle_edge_db_ci95.end()
+                                   ? std::nullopt
+                                   : std::optional<core::LossInterval>(ci95->second))},
+          {"edges_crossed", fit->obstacle_edge_crossings[kind]}};
     }
     out["rssi"] = {{"PathLossExponent", fit->exponent},
+                   {"PathLossExponent_ci95", interval(fit->exponent_ci95)},
                    {"WallLossDb", fit->losses.wall_db},
+                   {"WallLossDb_ci95", interval(fit->wall_db_ci95)},
                    {"walls_crossed", fit->wall_crossings},
                    {"obstacles", obstacles},
                    {"MaxCrossingLossDb", fit->losses.max_db},
                    {"ShadowingDb", fit->residual_sd_db},
                    {"levels", fit->levels},
-                   {"radios", fit->radios}};
+                   {"radios", fit->radios},
+                   {"clusters", fit->clusters}};
   }
   if (samples.empty()) {  // --rssi alone: scan levels without ranges
     if (args.json) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <vector>
 
 #include "core/grid_posterior.h"
@@ -162,6 +164,105 @@ TEST(CrossingLossFitTest, TooFewLevelsAreRefusedWithTheCounts) {
   const auto fit = FitCrossingLosses(site, samples);
   ASSERT_FALSE(fit.has_value());
   EXPECT_NE(fit.error().ToString().find("cannot fit"), std::string::npos) << fit.error().ToString();
+  const auto none = FitCrossingLosses(site, {});
+  ASSERT_FALSE(none.has_value());
+  EXPECT_NE(none.error().ToString().find("no scan level"), std::string::npos)
+      << none.error().ToString();
+}
+
+// A 160 x 80 m floor: an AP at each end, five shelves between them, and a wall across the
+// middle with a gap at its top.
+Site Aisles() {
+  Site site = testing::OpenSite(160, 80);
+  site.aps.push_back(MakeAp("west", 6.0, 40.0, 3.0, {"a0:00:00:00:00:01"}));
+  site.aps.push_back(MakeAp("east", 154.0, 40.0, 3.0, {"a0:00:00:00:00:02"}));
+  for (double x : {24.0, 48.0, 104.0, 120.0, 136.0}) {
+    site.obstacles.push_back({0, {{x, 8}, {x + 4, 8}, {x + 4, 60}, {x, 60}}, "shelf"});
+  }
+  site.walls.push_back({0, {80, 0}, {80, 64}});
+  return site;
+}
+
+// Levels whose shadowing is shared within each AP's kLevelClusterCellM cell (as a building's is
+// over a few metres), plus a little of their own.
+std::vector<LevelSample> DrawShadowedLevels(const Site& site, const CrossingLossParams& truth,
+                                            double exponent, int places, uint64_t seed) {
+  const GridMap map = *GridMap::Build(site, GridOptions{});
+  const CrossingLossMap losses(site, map, truth, exponent);
+  Rng rng(seed);
+  std::map<std::tuple<int, int, int>, double> shadow_db;
+  std::vector<LevelSample> samples;
+  while (samples.size() < static_cast<size_t>(2 * places)) {
+    const Eigen::Vector2d xy(rng.Uniform(0.5, 159.5), rng.Uniform(0.5, 79.5));
+    bool in_shelf = false;
+    for (const Obstacle& shelf : site.obstacles) {
+      in_shelf |= xy.x() > shelf.polygon[0].x() - 0.2 && xy.x() < shelf.polygon[1].x() + 0.2 &&
+                  xy.y() > 7.8 && xy.y() < 60.2;
+    }
+    if (in_shelf) continue;
+    for (int ap = 0; ap < 2; ++ap) {
+      const auto cell = std::make_tuple(ap, static_cast<int>(xy.x() / kLevelClusterCellM),
+                                        static_cast<int>(xy.y() / kLevelClusterCellM));
+      if (!shadow_db.contains(cell)) shadow_db[cell] = rng.Normal(0.0, 3.0);
+      const double d = (site.aps[ap].position - Eigen::Vector3d(xy.x(), xy.y(), 1.2)).norm();
+      const double level = RssiMeanDbm(-30.0, exponent, d) - losses.LossDb(ap, xy, 0) +
+                           shadow_db[cell] + rng.Normal(0.0, 1.5);
+      samples.push_back({ap, BandFamily::k5g, level, xy, 0, d});
+    }
+  }
+  return samples;
+}
+
+// The intervals must hold the truth about as often as they say, although the levels of one cell
+// are far from independent: resampled one by one, they would be several times too narrow.
+TEST(CrossingLossFitTest, TheBootstrapIntervalsHoldTheTruthAsOftenAsTheySay) {
+  const Site site = Aisles();
+  CrossingLossParams truth;
+  truth.wall_db = 6.0;
+  truth.obstacle_edge_db["shelf"] = 1.0;
+  int held_exponent = 0, held_wall = 0, held_shelf = 0;
+  constexpr int kDraws = 12;
+  for (int seed = 1; seed <= kDraws; ++seed) {
+    const std::vector<LevelSample> samples = DrawShadowedLevels(site, truth, 2.4, 800, seed);
+    const auto fit = FitCrossingLosses(site, samples, 100, seed);
+    ASSERT_TRUE(fit.has_value()) << fit.error().ToString();
+    ASSERT_TRUE(fit->exponent_ci95 && fit->wall_db_ci95);
+    ASSERT_EQ(fit->obstacle_edge_db_ci95.count("shelf"), 1u);
+    EXPECT_GE(fit->clusters, 60u);
+    const auto holds = [](const LossInterval& interval, double value) {
+      return interval.low <= value && value <= interval.high;
+    };
+    held_exponent += holds(*fit->exponent_ci95, 2.4);
+    held_wall += holds(*fit->wall_db_ci95, 6.0);
+    held_shelf += holds(fit->obstacle_edge_db_ci95.at("shelf"), 1.0);
+  }
+  EXPECT_GE(held_exponent, kDraws - 3);
+  EXPECT_GE(held_wall, kDraws - 3);
+  EXPECT_GE(held_shelf, kDraws - 3);
+}
+
+// Sixteen times the levels in the same cells share the same shadows: the intervals hardly narrow
+// (one by one, the levels would halve them twice).
+TEST(CrossingLossFitTest, MoreLevelsInTheSameCellsDoNotNarrowTheIntervalsAndNoDrawsGiveNone) {
+  const Site site = Aisles();
+  CrossingLossParams truth;
+  truth.wall_db = 6.0;
+  truth.obstacle_edge_db["shelf"] = 1.0;
+  const auto many = FitCrossingLosses(site, DrawShadowedLevels(site, truth, 2.4, 1600, 7));
+  const auto few = FitCrossingLosses(site, DrawShadowedLevels(site, truth, 2.4, 100, 7));
+  ASSERT_TRUE(many.has_value() && few.has_value());
+  ASSERT_TRUE(many->wall_db_ci95 && few->wall_db_ci95);
+  const auto width = [](const LossInterval& interval) { return interval.high - interval.low; };
+  EXPECT_GT(width(*many->wall_db_ci95), 0.6 * width(*few->wall_db_ci95));
+  EXPECT_GT(width(*many->exponent_ci95), 0.6 * width(*few->exponent_ci95));
+  EXPECT_GT(width(many->obstacle_edge_db_ci95.at("shelf")),
+            0.6 * width(few->obstacle_edge_db_ci95.at("shelf")));
+
+  const auto unbootstrapped =
+      FitCrossingLosses(site, DrawShadowedLevels(site, truth, 2.4, 400, 7), 0);
+  ASSERT_TRUE(unbootstrapped.has_value());
+  EXPECT_FALSE(unbootstrapped->exponent_ci95 || unbootstrapped->wall_db_ci95);
+  EXPECT_TRUE(unbootstrapped->obstacle_edge_db_ci95.empty());
 }
 
 TEST(CrossingLossTest, BadLossesAreRefused) {

@@ -113,6 +113,12 @@ with tempfile.TemporaryDirectory() as work:
           rssi["levels"] > 300 and rssi["ShadowingDb"] > 0,
           f"calibrate --rssi fits the shelves' loss ({shelf['loss_db']:.2f} dB per face) and the "
           f"exponent ({rssi['PathLossExponent']:.2f})")
+    # Intervals of a bootstrap over clusters (one AP near one place), each around its fit.
+    ci95 = [(rssi["PathLossExponent_ci95"], rssi["PathLossExponent"]),
+            (shelf["ci95_db"], shelf["loss_db"])]
+    check(rssi["clusters"] >= 10 and
+          all(pair is not None and pair[0] <= value <= pair[1] for pair, value in ci95),
+          f"calibrate --rssi gives 95% intervals about its fits ({ci95})")
     lines = run("calibrate", "--rssi", "--replay", replay).stdout
     fitted_conf = os.path.join(work, "rssi.conf")
     open(fitted_conf, "w").write(lines[lines.index("[Rssi]"):lines.index("site ")])
