@@ -104,6 +104,10 @@ rttloc_fuzz(site_fuzz LIBS rttloc::core)
 rttloc_fuzz(offset_state_fuzz LIBS rttloc::core)
 rttloc_fuzz(replay_fuzz LIBS rttloc::core)
 rttloc_fuzz(config_fuzz LIBS rttloc_config)
+# The config corpus starts from the shipped file, every key in it: a key added there must reach it.
+add_test(NAME config_fuzz_corpus_has_the_shipped_conf
+         COMMAND ${CMAKE_COMMAND} -E compare_files ${PROJECT_SOURCE_DIR}/etc/rttlocd.conf
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/config_fuzz/rttlocd.conf)
 rttloc_fuzz(netlink_fuzz LIBS rttloc::nl80211)
 add_executable(netlink_seeds fuzz/netlink_seeds.cpp)  # writes corpus/netlink_fuzz
 target_link_libraries(netlink_seeds PRIVATE rttloc::nl80211 rttloc_flags)
