@@ -459,7 +459,7 @@ void RegisterCalibrate(CLI::App& app) {
                     "median error over the replays, with the fitted offsets and model");
   command->add_flag("--rssi", args->rssi,
                     "also fit the RSSI model's path-loss exponent and its losses per wall and "
-                    "per obstacle edge crossed (by kind) from the scan levels");
+                    "per obstacle edge crossed (by kind) from the scan levels, with 95% intervals");
   command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
   command->add_flag("--json", args->json, "print JSON instead of tables");
   command
