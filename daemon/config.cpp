@@ -2,6 +2,7 @@
 
 #include <ini.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <functional>
@@ -477,8 +478,11 @@ int Handle(void* user, const char* section, const char* name, const char* value)
 
 }  // namespace
 
-Result<Config> ParseConfig(std::string_view text, const std::string& source) {
-  ParseState state;
+namespace {
+
+// Parses one file's text into `state`, whose configuration may come from files before it.
+Result<void> ParseInto(ParseState& state, std::string_view text, const std::string& source) {
+  state.seen.clear();  // a key set twice is an error within one file, not across its drop-ins
   const std::string copy(text);  // inih needs a terminated string
   const int line = ini_parse_string(copy.c_str(), Handle, &state);
   if (line != 0 || state.error) {
@@ -486,6 +490,10 @@ Result<Config> ParseConfig(std::string_view text, const std::string& source) {
         state.error ? state.error->message : "malformed line (want Key=Value or [Section])";
     return MakeError(ErrorCode::kParse, source + ":" + std::to_string(line) + ": " + message);
   }
+  return core::Ok();
+}
+
+Result<Config> Finish(ParseState& state, const std::string& source) {
   ShareOutlierSpan(state.config);
   auto valid = state.config.pipeline.Validate();
   if (!valid) return MakeError(ErrorCode::kInvalidArgument, source + ": " + valid.error().message);
@@ -496,9 +504,40 @@ Result<Config> ParseConfig(std::string_view text, const std::string& source) {
   return state.config;
 }
 
+}  // namespace
+
+Result<Config> ParseConfig(std::string_view text, const std::string& source) {
+  ParseState state;
+  RTTLOC_RETURN_IF_ERROR(ParseInto(state, text, source));
+  return Finish(state, source);
+}
+
+std::vector<std::filesystem::path> ConfigDropIns(const std::filesystem::path& path) {
+  std::vector<std::filesystem::path> drop_ins;
+  std::error_code ec;
+  std::filesystem::path folder = path;
+  folder += ".d";
+  for (std::filesystem::directory_iterator it(folder, ec), end; !ec && it != end;
+       it.increment(ec)) {
+    if (it->path().extension() == ".conf" && it->is_regular_file(ec)) {
+      drop_ins.push_back(it->path());
+    }
+  }
+  std::sort(drop_ins.begin(), drop_ins.end());
+  return drop_ins;
+}
+
 Result<Config> LoadConfig(const std::filesystem::path& path) {
+  ParseState state;
   RTTLOC_ASSIGN_OR_RETURN(std::string text, core::ReadFileText(path));
-  return ParseConfig(text, path.string());
+  RTTLOC_RETURN_IF_ERROR(ParseInto(state, text, path.string()));
+  std::string sources = path.string();
+  for (const std::filesystem::path& drop_in : ConfigDropIns(path)) {
+    RTTLOC_ASSIGN_OR_RETURN(std::string more, core::ReadFileText(drop_in));
+    RTTLOC_RETURN_IF_ERROR(ParseInto(state, more, drop_in.string()));
+    sources += ", " + drop_in.string();
+  }
+  return Finish(state, sources);
 }
 
 std::string FormatConfig(const Config& config) {

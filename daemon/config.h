@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "core/locator.h"
 #include "core/pipeline.h"
@@ -44,7 +45,12 @@ struct Config {
 
 // Parses INI text; keys not given keep their defaults. The result is validated.
 core::Result<Config> ParseConfig(std::string_view text, const std::string& source);
+// Reads `path`, then its drop-ins: every `*.conf` file in the folder `path` + ".d", in name order
+// (as systemd's `foo.conf.d/`). A drop-in's key overrides the same key before it; within one file
+// a key set twice is still an error. Without `path`, its drop-ins are not read.
 core::Result<Config> LoadConfig(const std::filesystem::path& path);
+// The drop-ins LoadConfig reads after `path`, in order.
+std::vector<std::filesystem::path> ConfigDropIns(const std::filesystem::path& path);
 
 // Every key with its value, one "[Section] Key=value" line each, in a fixed order: for
 // `--print-config`, and for tests comparing configurations.

@@ -38,8 +38,8 @@ struct CommandLine {
 // The configuration file's path when the command line names none.
 std::string DefaultConfigPath();
 // Reads the configuration (built-in defaults when the default file does not exist) and applies the
-// command line. Relative Site= and Replay= paths are taken from the configuration file's folder,
-// command-line ones from the working directory.
+// command line. Relative Site= and Replay= paths are taken from the configuration file's folder
+// (also when a drop-in sets them), command-line ones from the working directory.
 core::Result<Config> LoadSettings(const CommandLine& command_line);
 
 class Daemon {

@@ -11,6 +11,7 @@
 #include "core/calibration.h"
 #include "core/crossing_loss.h"
 #include "core/evaluation.h"
+#include "core/file_io.h"
 #include "core/replay.h"
 #include "core/replay_session.h"
 #include "core/site.h"
@@ -32,6 +33,7 @@ struct CalibrateArgs {
   bool self = false;                // the filter's own fixes instead of the truth lines
   bool walk = false;                // also choose [Motion] AdaptiveSpeed on the replays
   bool rssi = false;                // also fit the RSSI path loss with walls and obstacles
+  std::string rssi_out;             // --rssi: also write its rttlocd.conf lines here
   int iterations = 1;               // --self: expectation-maximisation rounds
 };
 
@@ -147,38 +149,48 @@ core::Result<nlohmann::json> ChooseWalk(const std::vector<core::Site>& sites,
                         {"candidates", candidates}};
 }
 
-// The RSSI fit as rttlocd.conf lines.
-void PrintRssiFit(const nlohmann::json& rssi) {
-  std::printf(
+// The RSSI fit as rttlocd.conf lines, what they rest on in comments before them.
+std::string RssiFitText(const nlohmann::json& rssi) {
+  std::string text;
+  const auto append = [&text](const char* format, auto... values) {
+    const int size = std::snprintf(nullptr, 0, format, values...);
+    if (size <= 0) return;
+    std::string line(static_cast<size_t>(size) + 1, '\0');
+    std::snprintf(line.data(), line.size(), format, values...);
+    line.pop_back();
+    text += line;
+  };
+  append(
       "# RSSI path loss with walls and obstacles, robust least squares over %zu scan levels of "
       "%zu radios (rttlocd.conf lines; ShadowingDb is the robust sd of what the fit leaves;\n"
       "# 95%% intervals of a bootstrap over %zu clusters, one AP near one place):\n",
       rssi["levels"].get<size_t>(), rssi["radios"].get<size_t>(), rssi["clusters"].get<size_t>());
   const auto interval = [](const nlohmann::json& ci95) {
     if (ci95.is_null()) return std::string("no interval (too few clusters)");
-    char text[64];
-    std::snprintf(text, sizeof(text), "95%% interval [%.2f, %.2f]", ci95[0].get<double>(),
+    char bounds[64];
+    std::snprintf(bounds, sizeof(bounds), "95%% interval [%.2f, %.2f]", ci95[0].get<double>(),
                   ci95[1].get<double>());
-    return std::string(text);
+    return std::string(bounds);
   };
-  std::printf("#   exponent: %s\n", interval(rssi["PathLossExponent_ci95"]).c_str());
+  append("#   exponent: %s\n", interval(rssi["PathLossExponent_ci95"]).c_str());
   std::string obstacles;
   for (const auto& [kind, entry] : rssi["obstacles"].items()) {
     char item[96];
     std::snprintf(item, sizeof(item), "%s%s:%.2f", obstacles.empty() ? "" : ",", kind.c_str(),
                   entry["loss_db"].get<double>());
     obstacles += item;
-    std::printf("#   %s: %zu edges crossed, dB per edge %s\n", kind.c_str(),
-                entry["edges_crossed"].get<size_t>(), interval(entry["ci95_db"]).c_str());
+    append("#   %s: %zu edges crossed, dB per edge %s\n", kind.c_str(),
+           entry["edges_crossed"].get<size_t>(), interval(entry["ci95_db"]).c_str());
   }
   const size_t walls = rssi["walls_crossed"].get<size_t>();
-  std::printf("#   walls: %zu crossed%s%s\n", walls, walls > 0 ? ", dB per wall " : "",
-              walls > 0 ? interval(rssi["WallLossDb_ci95"]).c_str() : "");
-  std::printf(
+  append("#   walls: %zu crossed%s%s\n", walls, walls > 0 ? ", dB per wall " : "",
+         walls > 0 ? interval(rssi["WallLossDb_ci95"]).c_str() : "");
+  append(
       "[Rssi]\nPathLossExponent=%.3g\nShadowingDb=%.2g\nWallLossDb=%.2f\n"
       "ObstacleLossDb=%s\nMaxCrossingLossDb=%.0f\n",
       rssi["PathLossExponent"].get<double>(), rssi["ShadowingDb"].get<double>(),
       rssi["WallLossDb"].get<double>(), obstacles.c_str(), rssi["MaxCrossingLossDb"].get<double>());
+  return text;
 }
 
 int Run(const CalibrateArgs& args) {
@@ -229,6 +241,7 @@ int Run(const CalibrateArgs& args) {
                  "one-sided offsets depend on the device, so fit each device's replays apart\n",
                  devices.size(), names.c_str());
   }
+  if (!args.rssi_out.empty() && !args.rssi) return Fail("--rssi-out needs --rssi");
   if (args.rssi && sites.size() != 1) {
     return Fail("--rssi needs the replays to share one site (they name " +
                 std::to_string(sites.size()) + ")");
@@ -329,12 +342,19 @@ int Run(const CalibrateArgs& args) {
                    {"levels", fit->levels},
                    {"radios", fit->radios},
                    {"clusters", fit->clusters}};
+    if (!args.rssi_out.empty()) {
+      if (auto saved = core::WriteFileText(args.rssi_out, RssiFitText(out["rssi"])); !saved) {
+        return Fail(saved.error().ToString());
+      }
+      std::fprintf(stderr, "rttloc calibrate: wrote the [Rssi] lines into %s\n",
+                   args.rssi_out.c_str());
+    }
   }
   if (samples.empty()) {  // --rssi alone: scan levels without ranges
     if (args.json) {
       std::printf("%s\n", out.dump(1).c_str());
     } else {
-      PrintRssiFit(out["rssi"]);
+      std::fputs(RssiFitText(out["rssi"]).c_str(), stdout);
     }
     return 0;
   }
@@ -379,7 +399,7 @@ int Run(const CalibrateArgs& args) {
         std::printf("%s=%.4g\n", key, out["two_sided_model"][key].get<double>());
       }
     }
-    if (args.rssi) PrintRssiFit(out["rssi"]);
+    if (args.rssi) std::fputs(RssiFitText(out["rssi"]).c_str(), stdout);
     if (args.walk) {
       std::printf("# walk, by the median error over the replays with these offsets:\n");
       for (const nlohmann::json& candidate : out["walk"]["candidates"]) {
@@ -460,6 +480,9 @@ void RegisterCalibrate(CLI::App& app) {
   command->add_flag("--rssi", args->rssi,
                     "also fit the RSSI model's path-loss exponent and its losses per wall and "
                     "per obstacle edge crossed (by kind) from the scan levels, with 95% intervals");
+  command->add_option("--rssi-out", args->rssi_out,
+                      "with --rssi: also write its rttlocd.conf lines to this file (a drop-in, "
+                      "such as /etc/rttloc/rttlocd.conf.d/50-rssi.conf)");
   command->add_option("--out", args->out, "write the site with the fitted offsets to this file");
   command->add_flag("--json", args->json, "print JSON instead of tables");
   command

@@ -2,6 +2,8 @@
 // as org.rttloc.Locator1; see docs/daemon.md and docs/dbus-api.md.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
+#include <string>
 
 #include "daemon/config.h"
 #include "daemon/daemon.h"
@@ -68,6 +70,18 @@ int main(int argc, char** argv) {
     if (!config) {
       rttloc::sd::Log(rttloc::sd::LogLevel::kError, "%s", config.error().message.c_str());
       return 1;
+    }
+    const std::string path = command_line.config_path.empty() ? rttloc::daemon::DefaultConfigPath()
+                                                              : command_line.config_path;
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec)) {
+      std::printf("# read %s", path.c_str());
+      for (const auto& drop_in : rttloc::daemon::ConfigDropIns(path)) {
+        std::printf(", %s", drop_in.c_str());
+      }
+      std::printf("\n");
+    } else {
+      std::printf("# no %s: the built-in defaults\n", path.c_str());
     }
     std::fputs(rttloc::daemon::FormatConfig(*config).c_str(), stdout);
     return 0;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/file_io.h"
+#include "tests/core/temp_dir.h"
 
 namespace rttloc::daemon {
 namespace {
@@ -162,6 +163,53 @@ TEST(ConfigTest, MissingFileIsNamed) {
   auto config = LoadConfig("/nonexistent/rttlocd.conf");
   ASSERT_FALSE(config.has_value());
   EXPECT_NE(config.error().ToString().find("/nonexistent/rttlocd.conf"), std::string::npos);
+}
+
+// rttlocd.conf.d/*.conf, as systemd's drop-ins: `rttloc calibrate --rssi`'s lines can go in a file
+// of their own instead of into the shipped one.
+TEST(ConfigTest, DropInsOverrideTheFileInNameOrder) {
+  const test::TempDir dir("rttloc-config-");
+  const std::filesystem::path main = dir.path() / "rttlocd.conf";
+  const std::filesystem::path drop_ins = dir.path() / "rttlocd.conf.d";
+  std::filesystem::create_directory(drop_ins);
+  ASSERT_TRUE(core::WriteFileText(main, "[Grid]\nCellMeters=0.25\n[Ranging]\nRateHz=2\n"));
+  ASSERT_TRUE(core::WriteFileText(drop_ins / "20-later.conf", "[Grid]\nCellMeters=0.5\n"));
+  ASSERT_TRUE(core::WriteFileText(drop_ins / "10-walls.conf",
+                                  "[Grid]\nCellMeters=0.75\n[Rssi]\nWallLossDb=4.5\n"));
+  ASSERT_TRUE(core::WriteFileText(drop_ins / "notes.txt", "not a configuration"));
+  std::filesystem::create_directory(drop_ins / "30-folder.conf");
+
+  EXPECT_EQ(ConfigDropIns(main), (std::vector<std::filesystem::path>{drop_ins / "10-walls.conf",
+                                                                     drop_ins / "20-later.conf"}));
+  auto config = LoadConfig(main);
+  ASSERT_TRUE(config.has_value()) << config.error().ToString();
+  EXPECT_DOUBLE_EQ(config->pipeline.grid.cell_m, 0.5);  // the last drop-in's
+  EXPECT_DOUBLE_EQ(config->locator.rate_hz, 2.0);       // the file's, untouched
+  EXPECT_DOUBLE_EQ(config->pipeline.rssi.crossing.wall_db, 4.5);
+
+  // A bad drop-in is named with its line; a key twice in one drop-in is still an error.
+  ASSERT_TRUE(core::WriteFileText(drop_ins / "40-bad.conf", "[Rssi]\n\nWallLossDb=-3\n"));
+  auto bad = LoadConfig(main);
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_NE(bad.error().ToString().find("40-bad.conf:3: [Rssi] WallLossDb"), std::string::npos)
+      << bad.error().ToString();
+  ASSERT_TRUE(
+      core::WriteFileText(drop_ins / "40-bad.conf", "[Grid]\nCellMeters=1\nCellMeters=1\n"));
+  bad = LoadConfig(main);
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_NE(bad.error().ToString().find("40-bad.conf:3: [Grid] CellMeters: set twice"),
+            std::string::npos)
+      << bad.error().ToString();
+  // Keys that only fail together are named with every file read.
+  ASSERT_TRUE(core::WriteFileText(drop_ins / "40-bad.conf", "[Ranging]\nFtm=no\n"));
+  ASSERT_TRUE(core::WriteFileText(drop_ins / "50-off.conf", "[Rssi]\nUse=off\n"));
+  bad = LoadConfig(main);
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_NE(bad.error().ToString().find("rttlocd.conf, " + (drop_ins / "10-walls.conf").string()),
+            std::string::npos)
+      << bad.error().ToString();
+  EXPECT_NE(bad.error().ToString().find("50-off.conf: "), std::string::npos)
+      << bad.error().ToString();
 }
 
 }  // namespace

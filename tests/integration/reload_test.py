@@ -62,6 +62,28 @@ class ReloadTest(unittest.TestCase):
             time.sleep(0.1)
         self.assertIn("reload failed, keeping the running configuration", self.daemon.read_log())
 
+    def test_reload_reads_the_drop_ins_too(self):
+        # rttlocd.conf.d/*.conf, after the file and in name order (docs/daemon.md).
+        drop_ins = self.conf + ".d"
+        os.mkdir(drop_ins)
+        with open(os.path.join(drop_ins, "50-hotel.conf"), "w") as f:
+            f.write("[Daemon]\nSimScenario=hotel\n")
+        self.manager.Reload(dbus_interface=harness.MANAGER_IFACE)
+        self.assertIn("otel", self.manager_property("SiteName"))
+        with open(os.path.join(drop_ins, "60-broken.conf"), "w") as f:
+            f.write("[Daemon]\nSimScenario=castle\n")
+        with self.assertRaises(dbus.exceptions.DBusException) as raised:
+            self.manager.Reload(dbus_interface=harness.MANAGER_IFACE)
+        self.assertIn("60-broken.conf:2", raised.exception.get_dbus_message())
+        self.assertIn("otel", self.manager_property("SiteName"))
+        printed = harness.run([harness.RTTLOCD, "--config", self.conf, "--print-config"])
+        self.assertNotEqual(printed.returncode, 0)
+        os.remove(os.path.join(drop_ins, "60-broken.conf"))
+        printed = harness.run([harness.RTTLOCD, "--config", self.conf, "--print-config"])
+        self.assertEqual(printed.returncode, 0, printed.stderr)
+        self.assertIn(f"# read {self.conf}, {drop_ins}/50-hotel.conf\n", printed.stdout)
+        self.assertIn("[Daemon] SimScenario=hotel\n", printed.stdout)
+
     def test_reload_is_refused_to_other_users_by_the_daemon_itself(self):
         # The session bus's policy lets nobody call; the daemon's own check must refuse.
         result = harness.run(harness.as_nobody(

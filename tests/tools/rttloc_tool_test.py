@@ -11,6 +11,7 @@ import tempfile
 import xml.dom.minidom
 
 RTTLOC, DATA = sys.argv[1], sys.argv[2]
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 failures = []
 
 
@@ -126,6 +127,17 @@ with tempfile.TemporaryDirectory() as work:
                                  "--no-ftm", "--config", fitted_conf).stdout)
     check(with_losses["fixes"] > 0 and "ObstacleLossDb=" in lines,
           "calibrate --rssi prints rttlocd.conf lines that evaluate --config takes")
+    # --rssi-out writes them, with the comments they rest on, as a drop-in of rttlocd.conf.
+    main_conf = os.path.join(work, "main.conf")
+    open(main_conf, "w").write(open(os.path.join(ROOT, "etc", "rttlocd.conf")).read())
+    os.mkdir(main_conf + ".d")
+    drop_in = os.path.join(main_conf + ".d", "50-rssi.conf")
+    run("calibrate", "--rssi", "--replay", replay, "--rssi-out", drop_in, "--json")
+    through_drop_in = json.loads(run("evaluate", "--site", site, "--replay", replay, "--json",
+                                     "--no-ftm", "--config", main_conf).stdout)
+    check(open(drop_in).read().startswith("# RSSI path loss") and
+          through_drop_in["error_m"] == with_losses["error_m"],
+          "calibrate --rssi-out writes a drop-in that rttlocd.conf.d/ applies")
     # A NIC without FTM walked with truth: scan levels and no ranges.
     levels_only = json.loads(run("calibrate", "--rssi", "--site", site, "--replay", scans_only,
                                  "--json").stdout)
