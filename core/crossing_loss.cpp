@@ -328,8 +328,9 @@ Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const Leve
     if (!resampled.theta.allFinite()) continue;
     exponents.push_back(resampled.theta(design.radio_count));
     for (size_t k = 0; k < design.kinds.size(); ++k) {
-      if (resampled.crossed[k])
+      if (resampled.crossed[k]) {
         losses[k].push_back(resampled.theta(first_loss + static_cast<int>(k)));
+      }
     }
   }
   const size_t enough = static_cast<size_t>(bootstrap_draws) / 2;

@@ -114,16 +114,17 @@ struct CrossingLossFit {
 };
 
 inline constexpr int kLossBootstrapDraws = 200;
-// Wider than the ranges' kClusterCellM: shadowing stays alike over more metres than NLOS excess,
-// and 10 m cells held the simulated store's true losses less often (BENCHMARKS.md).
+// Twice the ranges' kClusterCellM: with 10 m cells the intervals held the simulated store's true
+// losses less often (BENCHMARKS.md, "Intervals on the fitted losses").
 inline constexpr double kLevelClusterCellM = 20.0;
 inline constexpr size_t kLossBootstrapMinClusters = 10;
 
 // Robust (Huber) least squares of the levels on their paths: each radio's level at 1 m, the
 // exponent n and every loss crossed, losses held at 0 or above. The fit has no cap (max_db is
 // kNoCapDb): with one, the least squares have optima where a loss is large and the paths it
-// crosses are all capped, and the robust spread hardly tells them from the right one
-// (BENCHMARKS.md, "Walls and obstacles in the RSSI model").
+// crosses are all capped, and the robust spread hardly tells them from the right one; nor do
+// held-out levels choose the cap reliably (BENCHMARKS.md, "Walls and obstacles in the RSSI
+// model"). `bootstrap_draws` 0: no intervals.
 Result<CrossingLossFit> FitCrossingLosses(const Site& site, std::span<const LevelSample> samples,
                                           int bootstrap_draws = kLossBootstrapDraws,
                                           uint64_t seed = 1);

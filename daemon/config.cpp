@@ -476,10 +476,6 @@ int Handle(void* user, const char* section, const char* name, const char* value)
   return fail(where + ": unknown section [" + section + "]");
 }
 
-}  // namespace
-
-namespace {
-
 // Parses one file's text into `state`, whose configuration may come from files before it.
 Result<void> ParseInto(ParseState& state, std::string_view text, const std::string& source) {
   state.seen.clear();  // a key set twice is an error within one file, not across its drop-ins
