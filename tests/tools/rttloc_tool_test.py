@@ -138,6 +138,12 @@ with tempfile.TemporaryDirectory() as work:
     check(open(drop_in).read().startswith("# RSSI path loss") and
           through_drop_in["error_m"] == with_losses["error_m"],
           "calibrate --rssi-out writes a drop-in that rttlocd.conf.d/ applies")
+    expect_error(["calibrate", "--rssi", "--replay", replay, "--rssi-out",
+                  os.path.join(work, "no-such-folder", "50-rssi.conf")],
+                 ["no-such-folder/50-rssi.conf", "cannot create"],
+                 "calibrate --rssi-out into a folder that is not there is refused")
+    expect_error(["calibrate", "--replay", replay, "--rssi-out", drop_in], ["needs --rssi"],
+                 "calibrate --rssi-out without --rssi is refused")
     # A NIC without FTM walked with truth: scan levels and no ranges.
     levels_only = json.loads(run("calibrate", "--rssi", "--site", site, "--replay", scans_only,
                                  "--json").stdout)
