@@ -56,7 +56,7 @@ Result<size_t> Count(JsonObjectReader& reader, const std::string& path, const ch
   return static_cast<size_t>(n);
 }
 
-Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path) {
+Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path, int64_t version) {
   RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(value, path));
   LearnedOffset offset;
   RTTLOC_ASSIGN_OR_RETURN(std::string oui, reader.RequiredString("oui"));
@@ -85,6 +85,13 @@ Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path) {
   RTTLOC_ASSIGN_OR_RETURN(
       offset.sd_m, NumberWithin(reader, path, "sd_m", "sd", 0.0, kStoredMaxSdM, "0..1000", "m"));
   RTTLOC_ASSIGN_OR_RETURN(offset.n, Count(reader, path, "n"));
+  if (version >= 4) {
+    RTTLOC_ASSIGN_OR_RETURN(offset.places, Count(reader, path, "places"));
+    offset.places = std::min(offset.places, kMostOffsetPlaces);
+  } else {
+    // Written before places were counted: as sure as it was then, as if learned at many.
+    offset.places = kMostOffsetPlaces;
+  }
   RTTLOC_ASSIGN_OR_RETURN(std::string source, reader.RequiredString("source"));
   auto parsed_source = ParseOffsetSource(source);
   if (!parsed_source) return JsonError(path + ".source", parsed_source.error().message);
@@ -103,15 +110,15 @@ Result<LearnedOffset> ParseEntry(const Json& value, const std::string& path) {
 }
 
 // `reader`'s "offsets" array; `prefix` ("" or "devices[1].") names where it is.
-Result<std::vector<LearnedOffset>> ParseOffsets(JsonObjectReader& reader,
-                                                const std::string& prefix) {
+Result<std::vector<LearnedOffset>> ParseOffsets(JsonObjectReader& reader, const std::string& prefix,
+                                                int64_t version) {
   RTTLOC_ASSIGN_OR_RETURN(const Json* array, reader.Required("offsets"));
   if (!array->is_array()) return JsonError(prefix + "offsets", "want an array");
   std::vector<LearnedOffset> offsets;
   std::map<OffsetKey, size_t> first_index;
   for (size_t i = 0; i < array->size(); ++i) {
     const std::string path = prefix + "offsets[" + std::to_string(i) + "]";
-    RTTLOC_ASSIGN_OR_RETURN(LearnedOffset offset, ParseEntry((*array)[i], path));
+    RTTLOC_ASSIGN_OR_RETURN(LearnedOffset offset, ParseEntry((*array)[i], path, version));
     auto [it, inserted] = first_index.emplace(offset.key, i);
     if (!inserted) {
       return JsonError(path, "duplicate of " + prefix + "offsets[" + std::to_string(it->second) +
@@ -165,12 +172,12 @@ Result<std::vector<StoredP0>> ParseP0s(JsonObjectReader& reader, const std::stri
   return p0s;
 }
 
-Result<DeviceOffsets> ParseDevice(const Json& value, const std::string& path) {
+Result<DeviceOffsets> ParseDevice(const Json& value, const std::string& path, int64_t version) {
   RTTLOC_ASSIGN_OR_RETURN(auto reader, JsonObjectReader::From(value, path));
   DeviceOffsets device;
   RTTLOC_ASSIGN_OR_RETURN(device.device, reader.RequiredString("device"));
   RTTLOC_ASSIGN_OR_RETURN(device.written_usec, ParseWritten(reader, path + "."));
-  RTTLOC_ASSIGN_OR_RETURN(device.offsets, ParseOffsets(reader, path + "."));
+  RTTLOC_ASSIGN_OR_RETURN(device.offsets, ParseOffsets(reader, path + ".", version));
   RTTLOC_ASSIGN_OR_RETURN(device.rssi_p0, ParseP0s(reader, path + "."));
   RTTLOC_RETURN_IF_ERROR(reader.CheckNoUnknownKeys());
   return device;
@@ -199,7 +206,7 @@ Result<OffsetState> ParseState(const Json& document) {
       RTTLOC_ASSIGN_OR_RETURN(device.device, top.RequiredString("device"));
     }
     device.written_usec = state.written_usec;
-    RTTLOC_ASSIGN_OR_RETURN(device.offsets, ParseOffsets(top, ""));
+    RTTLOC_ASSIGN_OR_RETURN(device.offsets, ParseOffsets(top, "", version));
     state.devices.push_back(std::move(device));
   } else {
     RTTLOC_ASSIGN_OR_RETURN(const Json* array, top.Required("devices"));
@@ -207,7 +214,7 @@ Result<OffsetState> ParseState(const Json& document) {
     std::map<std::string, size_t> first_index;
     for (size_t i = 0; i < array->size(); ++i) {
       const std::string path = "devices[" + std::to_string(i) + "]";
-      RTTLOC_ASSIGN_OR_RETURN(DeviceOffsets device, ParseDevice((*array)[i], path));
+      RTTLOC_ASSIGN_OR_RETURN(DeviceOffsets device, ParseDevice((*array)[i], path, version));
       auto [it, inserted] = first_index.emplace(device.device, i);
       if (!inserted) {
         return JsonError(path + ".device", "duplicate of devices[" + std::to_string(it->second) +
@@ -302,6 +309,7 @@ nlohmann::json LearnedOffsetJson(const LearnedOffset& offset) {
           {"offset_m", offset.offset_m},
           {"sd_m", offset.sd_m},
           {"n", static_cast<uint64_t>(offset.n)},
+          {"places", static_cast<uint64_t>(offset.places)},
           {"source", std::string(OffsetSourceName(offset.source))},
           {"mismatch", offset.mismatch}};
 }

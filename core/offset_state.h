@@ -19,9 +19,10 @@
 
 namespace rttloc::core {
 
-// Version 3 keeps offsets per Wi-Fi device; version 2 held one device's, version 1 one unknown
-// device's. Both are still read, as a file of one device.
-inline constexpr int kOffsetStateVersion = 3;
+// Version 4 adds each offset's places; version 3 keeps offsets per Wi-Fi device; version 2 held
+// one device's, version 1 one unknown device's. All are still read, the first two as a file of one
+// device; an offset from before version 4 counts as learned at kMostOffsetPlaces.
+inline constexpr int kOffsetStateVersion = 4;
 // The devices a file remembers; the least recently written goes first.
 inline constexpr size_t kMaxStoredDevices = 8;
 

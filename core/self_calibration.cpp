@@ -176,7 +176,8 @@ std::optional<SelfCalibrator::OffsetInUse> SelfCalibrator::Offset(const OffsetKe
   auto it = keys_.find(key);
   if (it != keys_.end()) {
     if (!it->second.usable) return std::nullopt;
-    return OffsetInUse{it->second.learned.offset_m, it->second.learned.sd_m};
+    return OffsetInUse{it->second.learned.offset_m, it->second.learned.sd_m,
+                       PlaceDoubt(it->second)};
   }
   if (key.mode == RangingMode::kTwoSided) {
     const LearnedOffset prior = PriorOffset(key);
@@ -577,6 +578,29 @@ void SelfCalibrator::CheckFirstRanges(KeyState& state) {
   // The samples the restored offset stood for are of another offset: forget them. The window's
   // own samples stay, since a (range, distance) pair does not depend on the offset.
   state.restored_samples = 0;
+  state.restored_places = 0;
+  state.learned.places = state.place_cells.size();
+}
+
+size_t SelfCalibrator::RestoredWeight(const KeyState& state) const {
+  const size_t fresh = state.samples.size();
+  return std::min(state.restored_samples, options_.window - std::min(options_.window, fresh));
+}
+
+void SelfCalibrator::NotePlace(KeyState& state, const Eigen::Vector2d& fix_m) const {
+  if (state.place_cells.size() < kMostOffsetPlaces) {
+    state.place_cells.emplace(static_cast<int>(std::floor(fix_m.x() / kClusterCellM)),
+                              static_cast<int>(std::floor(fix_m.y() / kClusterCellM)));
+  }
+  // A restored offset's places count while its samples do (the cells may be the same ones).
+  state.learned.places = RestoredWeight(state) > 0
+                             ? std::max(state.restored_places, state.place_cells.size())
+                             : state.place_cells.size();
+}
+
+double SelfCalibrator::PlaceDoubt(const KeyState& state) const {
+  if (state.learned.key.mode != RangingMode::kOneSided || state.learned.places == 0) return 0.0;
+  return options_.max_fix_accuracy_m / std::sqrt(static_cast<double>(state.learned.places));
 }
 
 double SelfCalibrator::RefitReachM() const { return std::max(10.0, 4.0 * options_.max_step_m); }
@@ -643,8 +667,7 @@ void SelfCalibrator::Refit(KeyState& state) {
   // new ones push them out; each sample's log-likelihood being about as curved, their maximum
   // and the window's combine as a weighted mean.
   const size_t fresh = state.samples.size();
-  const auto restored = static_cast<double>(
-      std::min(state.restored_samples, options_.window - std::min(options_.window, fresh)));
+  const auto restored = static_cast<double>(RestoredWeight(state));
   if (restored > 0.0) {
     best = (restored * state.restored_offset_m + static_cast<double>(fresh) * best) /
            (restored + static_cast<double>(fresh));
@@ -704,6 +727,7 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
     const Sample sample{range.measured_m, static_cast<float>(distance_m),
                         static_cast<int32_t>(range.ap_index)};
     state.samples.push_back(sample);
+    NotePlace(state, prior->position_m);
     AddToNll(state, sample, 1.0);
     while (state.samples.size() > options_.window) {
       AddToNll(state, state.samples.front(), -1.0);
@@ -764,6 +788,8 @@ void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
     state.usable = true;
     state.restored_offset_m = offset.offset_m;
     state.restored_samples = offset.n;
+    state.restored_places = offset.places;
+    state.place_cells.clear();
     // A one-sided offset may have changed since it was saved (another NIC, new AP firmware):
     // its first ranges are checked the way a first start would initialise it.
     state.checking = offset.key.mode == RangingMode::kOneSided;

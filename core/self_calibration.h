@@ -44,6 +44,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <string_view>
@@ -92,6 +93,10 @@ enum class OffsetSource { kSite, kPrior, kInitialised, kLearned, kRestored };
 std::string_view OffsetSourceName(OffsetSource source);  // "site", "prior", ...
 Result<OffsetSource> ParseOffsetSource(std::string_view name);
 
+// Past this many places an offset's place doubt (MaxFixAccuracyMeters / 10: 0.5 m by default) is no
+// more than its least doubt.
+inline constexpr size_t kMostOffsetPlaces = 100;
+
 struct LearnedOffset {
   OffsetKey key;
   double offset_m = 0.0;
@@ -99,6 +104,10 @@ struct LearnedOffset {
   OffsetSource source = OffsetSource::kPrior;
   bool mismatch = false;  // initialised far from the prior
   double sd_m = 0.0;      // how uncertain it still is (0 for the site's)
+  // The 10 m cells of the floor (kClusterCellM) where the fixes it learned from were, up to
+  // kMostOffsetPlaces: how many places its samples average the fixes' errors over (see
+  // SelfCalibrator::OffsetInUse::place_doubt_m).
+  size_t places = 0;
 };
 
 // A restored or site offset that its first ranges contradicted, and what they say instead.
@@ -153,6 +162,12 @@ class SelfCalibrator {
   struct OffsetInUse {
     double offset_m = 0.0;
     double sd_m = 0.0;
+    // How far a one-sided offset learned from fixes may be off for want of places: a fix
+    // confident enough to learn from may be `max_fix_accuracy_m` off, and at one place that error
+    // goes into the offset whole (a device standing still at a site without offsets), so this is
+    // max_fix_accuracy_m / sqrt(places). 0 for the site's offsets, for keys not learned from fixes
+    // and for two-sided keys, whose fixes are a metre or so off, not the gate's 5 m.
+    double place_doubt_m = 0.0;
   };
   // The offset to subtract now and its uncertainty: the site's, or a learned one once initialised;
   // nullopt while a one-sided key is still collecting ranges (its ranges are then not used).
@@ -211,6 +226,9 @@ class SelfCalibrator {
     bool from_site = false;  // the site gave it (it may have been refined since)
     std::deque<Sample> first_ranges;
     bool joint = false;  // started from the floor while joint starts are made: takes them
+    // The cells of the fixes its samples came from, and a restored offset's count of them.
+    std::set<std::pair<int, int>> place_cells;
+    size_t restored_places = 0;
   };
   // A one-sided range of a recent epoch, with or without an offset yet.
   struct EpochRange {
@@ -249,6 +267,11 @@ class SelfCalibrator {
   // Centres the table on `centre_m`, keeping the entries it already has.
   void RecentreNll(KeyState& state, double centre_m) const;
   double RefitReachM() const;
+  // How many of a restored offset's samples a window that never stopped would still hold.
+  size_t RestoredWeight(const KeyState& state) const;
+  // Notes the cell of a sample's fix, and counts the key's places (learned.places).
+  void NotePlace(KeyState& state, const Eigen::Vector2d& fix_m) const;
+  double PlaceDoubt(const KeyState& state) const;
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);
   // The maximum-likelihood offset of `ranges` under their floor mixtures.

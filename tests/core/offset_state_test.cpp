@@ -8,7 +8,7 @@ namespace rttloc::core {
 namespace {
 
 LearnedOffset Offset(const char* oui, SubBand band, RangingMode mode, double offset_m, size_t n,
-                     OffsetSource source, bool mismatch, double sd_m) {
+                     OffsetSource source, bool mismatch, double sd_m, size_t places = 0) {
   LearnedOffset offset;
   offset.key = {*ParseOui(oui), band, mode};
   offset.offset_m = offset_m;
@@ -16,6 +16,7 @@ LearnedOffset Offset(const char* oui, SubBand band, RangingMode mode, double off
   offset.source = source;
   offset.mismatch = mismatch;
   offset.sd_m = sd_m;
+  offset.places = places;
   return offset;
 }
 
@@ -31,7 +32,7 @@ OffsetState GoodState() {
   intel.written_usec = 1'765'000'000'123'456;
   intel.offsets = {
       Offset("a0:b1:c2", SubBand::k5gLow, RangingMode::kOneSided, 2612.123456789012, 345,
-             OffsetSource::kLearned, false, 1.25),
+             OffsetSource::kLearned, false, 1.25, 17),
       Offset("a0:b1:c2", SubBand::k2g4, RangingMode::kOneSided, 451.5, 60,
              OffsetSource::kInitialised, true, 30.0),
       Offset("00:11:22", SubBand::k5gDfs, RangingMode::kTwoSided, -0.73, 12,
@@ -59,6 +60,7 @@ void ExpectSameOffsets(const std::vector<LearnedOffset>& got,
     EXPECT_EQ(got[i].n, want[i].n);
     EXPECT_EQ(got[i].source, want[i].source);
     EXPECT_EQ(got[i].mismatch, want[i].mismatch);
+    EXPECT_EQ(got[i].places, want[i].places);
   }
 }
 
@@ -88,10 +90,11 @@ TEST(OffsetStateTest, RoundTripsExactly) {
   EXPECT_EQ(OffsetStateToJson(*parsed), text);
 }
 
-TEST(OffsetStateTest, WritesVersionThreeWithFormatSiteTimeAndDevices) {
+TEST(OffsetStateTest, WritesVersionFourWithFormatSiteTimeAndDevices) {
   const std::string text = OffsetStateToJson(GoodState());
   EXPECT_NE(text.find("\"format\": \"rttloc-offsets\""), std::string::npos) << text;
-  EXPECT_NE(text.find("\"version\": 3"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"version\": 4"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"places\": 17"), std::string::npos) << text;
   EXPECT_NE(text.find("\"site\": \"Box store\""), std::string::npos) << text;
   EXPECT_NE(text.find("\"device\": \"iwlwifi 72.daa05125.0 ty-a0-gf-a0-72.uc\""), std::string::npos)
       << text;
@@ -248,10 +251,10 @@ TEST(OffsetStateTest, RejectsATornFileAtEveryLength) {
 TEST(OffsetStateTest, RejectsAnotherFormatOrVersion) {
   ExpectRejected(Edited("\"rttloc-offsets\"", "\"rttloc-site\""),
                  {"format", "not an offsets state file"});
-  ExpectRejected(Edited("\"version\": 3", "\"version\": 4"), {"version 4", "not supported"});
-  ExpectRejected(Edited("\"version\": 3", "\"version\": 0"), {"version 0", "not supported"});
-  ExpectRejected(Edited("\"version\": 3", "\"version\": \"3\""), {"version", "integer"});
-  ExpectRejected(Edited("\"version\": 3,", ""), {"version", "missing"});
+  ExpectRejected(Edited("\"version\": 4", "\"version\": 5"), {"version 5", "not supported"});
+  ExpectRejected(Edited("\"version\": 4", "\"version\": 0"), {"version 0", "not supported"});
+  ExpectRejected(Edited("\"version\": 4", "\"version\": \"4\""), {"version", "integer"});
+  ExpectRejected(Edited("\"version\": 4,", ""), {"version", "missing"});
 }
 
 // Version 2 held one device's offsets, version 1 one unknown device's: both are read as a file of
@@ -296,6 +299,28 @@ TEST(OffsetStateTest, ReadsVersionsOneAndTwoAsOneDevice) {
   ExpectRejected(v3_with_offsets, {"offsets", "unknown"});
 }
 
+// Version 4 gave each offset its places. A version 3 file may not name them, and its offsets are
+// taken as learned at many places: as sure as they were when written.
+TEST(OffsetStateTest, ReadsVersionThreeWithoutPlaces) {
+  std::string v3 = Edited("\"version\": 4", "\"version\": 3");
+  for (size_t at; (at = v3.find("\"places\": ")) != std::string::npos;) {
+    v3.erase(at, v3.find(',', at) + 2 - at);
+  }
+  auto parsed = ParseOffsetState(v3, "offsets.json");
+  ASSERT_TRUE(parsed.has_value()) << parsed.error().ToString();
+  ASSERT_EQ(parsed->devices.size(), 2u);
+  ASSERT_EQ(parsed->devices[0].offsets.size(), 3u);
+  EXPECT_EQ(parsed->devices[0].offsets[0].places, kMostOffsetPlaces);
+  EXPECT_EQ(parsed->devices[0].offsets[0].n, 345u);
+  ExpectRejected(Edited("\"version\": 4", "\"version\": 3"),
+                 {"devices[0].offsets[0].places", "unknown"});
+  ExpectRejected(Edited("\"places\": 17,", ""), {"devices[0].offsets[0].places", "missing"});
+  // More places than the learner counts mean no more than its most.
+  auto many = ParseOffsetState(Edited("\"places\": 17", "\"places\": 5000"), "offsets.json");
+  ASSERT_TRUE(many.has_value()) << many.error().ToString();
+  EXPECT_EQ(many->devices[0].offsets[0].places, kMostOffsetPlaces);
+}
+
 TEST(OffsetStateTest, RejectsBadKeys) {
   ExpectRejected(Edited("\"a0:b1:c2\"", "\"a0:b1\""), {"devices[0].offsets[", ".oui"});
   ExpectRejected(Edited("\"5g-low\"", "\"5g\""), {"devices[0].offsets[", ".band"});
@@ -325,6 +350,10 @@ TEST(OffsetStateTest, RejectsNumbersOutOfRange) {
   ExpectRejected(Edited("1.25", "-0.5"), {"devices[0].offsets[0].sd_m", "0..1000"});
   ExpectRejected(Edited("\"n\": 345", "\"n\": -3"), {"devices[0].offsets[0].n", ">= 0"});
   ExpectRejected(Edited("\"n\": 345", "\"n\": 3.5"), {"devices[0].offsets[0].n", "integer"});
+  ExpectRejected(Edited("\"places\": 17", "\"places\": -1"),
+                 {"devices[0].offsets[0].places", ">= 0"});
+  ExpectRejected(Edited("\"places\": 17", "\"places\": 1.5"),
+                 {"devices[0].offsets[0].places", "integer"});
   ExpectRejected(Edited("1764000000000000", "-5"), {"devices[1].written_usec", ">= 0"});
   ExpectRejected(Edited("\"written_usec\": 1765000000123456\n}", "\"written_usec\": -5\n}"),
                  {"written_usec", ">= 0"});

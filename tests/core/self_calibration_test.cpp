@@ -389,6 +389,64 @@ TEST_F(SelfCalibrationTest, OutliersAndUnconfidentFixesDoNotMoveIt) {
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, before);
 }
 
+// A fix good enough to learn from may still be 5 m off, and a device that stands still puts that
+// error into every offset it learns: such an offset is no surer than the fix, and one learned at
+// many places (24 cells of 10 m here) is surer by their square root.
+TEST_F(SelfCalibrationTest, AnOffsetLearnedAtFewPlacesIsNoSurerThanItsFixes) {
+  const SelfCalibrationOptions options;
+  SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2612.0, 0, OffsetSource::kLearned, false, 5.0}});
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, 0.0);  // not learned from fixes yet
+  const Eigen::Vector2d still(22.0, 13.0);
+  for (int e = 0; e < 100; ++e) {
+    std::vector<ObservedRange> ranges;
+    for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, still, 2612.0)});
+    calibrator.Observe(0.25 * e, ranges, PriorFix{0.25 * e, still, 1.2, 1.0});
+  }
+  EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);
+  EXPECT_EQ(calibrator.Offsets()[0].places, 1u);
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m);
+  EXPECT_LT(calibrator.Offset(kMain)->sd_m, 1.0);  // what the steps say: too sure
+
+  Feed(calibrator, 400, 2612.0, /*fixes=*/true, 0.0, 100);
+  EXPECT_EQ(calibrator.Offsets()[0].places, 24u);
+  EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m / std::sqrt(24.0),
+              1e-12);
+
+  // Two-sided fixes are a metre or so off, not the gate's 5 m.
+  const OffsetKey two{*ParseOui("a0:00:00"), SubBand::k5gLow, RangingMode::kTwoSided};
+  for (int e = 0; e < 100; ++e) {
+    calibrator.Observe(25.0 + 0.25 * e,
+                       {{two, 0, 1.07 * (site_.aps[0].position.head<2>() - still).norm()}},
+                       PriorFix{25.0 + 0.25 * e, still, 1.2, 1.0});
+  }
+  EXPECT_DOUBLE_EQ(calibrator.Offset(two)->place_doubt_m, 0.0);
+}
+
+// A restored offset's places count for as long as the samples behind it do.
+TEST_F(SelfCalibrationTest, ARestoredOffsetKeepsItsPlacesWhileItsSamplesCount) {
+  SelfCalibrationOptions options;
+  options.window = 400;
+  SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+  LearnedOffset walked{kMain, 2612.0, 5000, OffsetSource::kLearned, false, 0.5};
+  walked.places = 25;
+  calibrator.Restore({walked});
+  const Eigen::Vector2d still(22.0, 13.0);
+  auto stand = [&](int first, int epochs) {
+    for (int e = first; e < first + epochs; ++e) {
+      std::vector<ObservedRange> ranges;
+      for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, still, 2612.0)});
+      calibrator.Observe(0.25 * e, ranges, PriorFix{0.25 * e, still, 1.2, 1.0});
+    }
+  };
+  stand(0, 25);  // 200 samples: half the window
+  EXPECT_EQ(calibrator.Offsets()[0].places, 25u);
+  EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m, 1.0, 1e-12);
+  stand(25, 50);  // the window is all new samples, from one place
+  EXPECT_EQ(calibrator.Offsets()[0].places, 1u);
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m);
+}
+
 TEST_F(SelfCalibrationTest, SiteOffsetsStayAndTwoSidedKeysStartAtZero) {
   site_.offsets.push_back({kMain, 2600.0});
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);

@@ -108,7 +108,7 @@ class OffsetsStateTest(unittest.TestCase):
             if os.path.exists(self.state_file):
                 state = harness.read_json(self.state_file)
                 # A file the test wrote in an older version stays until the first save.
-                if (state.get("version") == 3
+                if (state.get("version") == 4
                         and want_keys <= {key(e) for e in device_offsets(state)}):
                     return state
             if time.monotonic() > deadline:
@@ -131,13 +131,17 @@ class OffsetsStateTest(unittest.TestCase):
 
         state = harness.read_json(self.state_file)
         self.assertEqual(state["format"], "rttloc-offsets")
-        self.assertEqual(state["version"], 3)
+        self.assertEqual(state["version"], 4)
         self.assertEqual(state["site"], self.site_name)
         self.assertGreater(state["written_usec"], 0)
         self.assertEqual([d["device"] for d in state["devices"]], ["rttloc sim"])
         self.assertGreater(state["devices"][0]["written_usec"], 0)
         saved = {key(e): e for e in device_offsets(state)}
         self.assertTrue(learned_keys <= set(saved), (learned_keys, saved))
+        # A one-sided offset refitted from fixes was learned at one place or more.
+        for k, entry in saved.items():
+            if entry["source"] == "learned" and entry["mode"] == "one_sided":
+                self.assertGreaterEqual(entry["places"], 1, entry)
         for entry in saved.values():
             self.assertIn(entry["source"], LEARNED + ("restored",))
 
@@ -402,7 +406,7 @@ class OffsetsStateTest(unittest.TestCase):
         rows = self.wait_for_learned_offsets(daemon, timeout=150)
         self.wait_for_state_file({key(r) for r in rows if r["source"] in LEARNED})
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
-        self.assertEqual(harness.read_json(self.state_file)["version"], 3)
+        self.assertEqual(harness.read_json(self.state_file)["version"], 4)
         self.assertEqual(harness.read_text(aside[0]), torn)
 
     def test_each_wifi_device_keeps_its_own_offsets(self):
@@ -429,7 +433,9 @@ class OffsetsStateTest(unittest.TestCase):
         state = harness.read_json(self.state_file)
         self.assertEqual(sorted(d["device"] for d in state["devices"]),
                          ["iwlwifi 72.daa05125.0", "rttloc sim"])
-        self.assertEqual(device_offsets(state, "iwlwifi 72.daa05125.0"), [entry])
+        # Kept as it was, written as version 4: an older file's offsets count as learned at 100
+        # places.
+        self.assertEqual(device_offsets(state, "iwlwifi 72.daa05125.0"), [dict(entry, places=100)])
         self.assertEqual(
             [d["written_usec"] for d in state["devices"] if d["device"] != "rttloc sim"], [1])
 
@@ -439,7 +445,7 @@ class OffsetsStateTest(unittest.TestCase):
                       "(Wi-Fi device 'rttloc sim')", daemon.read_log())
         self.assertEqual(daemon.stop(), 0, daemon.read_log())
         self.assertEqual(device_offsets(harness.read_json(self.state_file),
-                                        "iwlwifi 72.daa05125.0"), [entry])
+                                        "iwlwifi 72.daa05125.0"), [dict(entry, places=100)])
 
         with open(self.state_file, "w") as f:
             json.dump({"format": "rttloc-offsets", "version": 1, "site": self.site_name,
