@@ -208,7 +208,7 @@ std::optional<Fix> Pipeline::OnScan(const ScanEvent& event) {
   rates_.clear();
   still_powers_.clear();
   observations_.clear();
-  std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, {});
+  std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, {}, 0.0);
   if (fix) last_fix_ = fix;
   return fix;
 }
@@ -272,6 +272,8 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
   observations_.clear();
   observed_.clear();
   std::vector<MacAddress> used;
+  // The least place doubt of the offsets behind the ranges used: the best-placed key anchors.
+  double place_doubt_m = 0.0;
   for (const RangeResult& result : event.results) {
     ++counters_.results;
     const ApRecord* record = aps_.Find(result.bssid);
@@ -316,11 +318,13 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
           {ap_m, corrected_m, std::max(floor_m, result.dist_sd_m.value_or(0.0))});
     }
     used.push_back(result.bssid);
+    place_doubt_m =
+        used.size() == 1 ? in_use->place_doubt_m : std::min(place_doubt_m, in_use->place_doubt_m);
     ++counters_.used;
     last_range_used_s_ = event.t_s;
   }
   calibrator_.Observe(event.t_s, observed_, LastPriorFix());
-  std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, std::move(used));
+  std::optional<Fix> fix = FinishEpoch(event.t_s, dt_s, std::move(used), place_doubt_m);
   if (!fix) return std::nullopt;
   last_fix_ = fix;
   return fix;
@@ -328,10 +332,12 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
 
 std::optional<PriorFix> Pipeline::LastPriorFix() const {
   if (!last_fix_) return std::nullopt;
-  return PriorFix{last_fix_->t_s, last_fix_->position_m, last_fix_->z_m, last_fix_->accuracy_m};
+  return PriorFix{last_fix_->t_s, last_fix_->position_m, last_fix_->z_m,
+                  last_fix_->estimate.accuracy_m};
 }
 
-std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used) {
+std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used,
+                                         double place_doubt_m) {
   std::vector<RssiLevel> levels;
   const RssiOptions& rssi = options_.rssi;
   levels_alone_ =
@@ -386,7 +392,12 @@ std::optional<Fix> Pipeline::FinishEpoch(double t_s, double dt_s, std::vector<Ma
     default:
       fix = MultilaterationFixAt(t_s);
   }
-  if (fix) fix->used = std::move(used);
+  if (!fix) return std::nullopt;
+  fix->used = std::move(used);
+  // Offsets learned from fixes at few places carry those fixes' errors, which the filter's own
+  // radius cannot see: the fix is no surer than they are. Learning goes on reading the filter's
+  // own radius (LastPriorFix), which this floor would otherwise hold at the gate.
+  fix->accuracy_m = std::max(fix->accuracy_m, place_doubt_m);
   return fix;
 }
 

@@ -104,7 +104,8 @@ struct Fix {
   Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
   double z_m = 0.0;  // absolute
   int level = 0;
-  double accuracy_m = 0.0;
+  double accuracy_m = 0.0;  // the 68% radius published
+  // The filter's; its accuracy_m leaves out the floor of offsets learned at few places.
   Estimate estimate;
   std::vector<MacAddress> used;  // BSSIDs whose ranges or scan levels went into this fix
 };
@@ -191,7 +192,9 @@ class Pipeline {
   // The nearest-AP baseline's fix.
   std::optional<Fix> NearestFixAt(double t_s);
   // Pending scan levels into rate vectors (and the RSSI calibrator), then the method's fix.
-  std::optional<Fix> FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used);
+  // `place_doubt_m`: the least SelfCalibrator::OffsetInUse::place_doubt_m of the ranges used.
+  std::optional<Fix> FinishEpoch(double t_s, double dt_s, std::vector<MacAddress> used,
+                                 double place_doubt_m);
   std::optional<PriorFix> LastPriorFix() const;
 
   Site site_;

@@ -205,6 +205,35 @@ TEST(PipelineTest, ADeviceStandingStillGetsTheRadiusOfTheStillModel) {
                    StillFix(site, same, RangingMode::kOneSided, 0.0, 2600, 40).accuracy_m);
 }
 
+// Standing still at a site without offsets, the offsets are learned from fixes at one place,
+// whose error they take in whole: the radius is then no smaller than a fix good enough to learn
+// from may be off (5 m), though the filter's own is smaller, and learning goes on.
+TEST(PipelineTest, OffsetsLearnedStandingStillBoundTheRadius) {
+  Site site = SquareSite();
+  const PipelineOptions options;
+  const Fix learned = StillFix(site, options, RangingMode::kOneSided, 0.0, 2600, 600);
+  const std::vector<LearnedOffset> offsets = [&] {
+    auto pipeline = Pipeline::Create(site, options);
+    for (int k = 0; k < 600; ++k) {
+      (*pipeline)->OnRange(
+          RangesFrom(site, {7.0, 12.0, 1.2}, 0.25 * k, RangingMode::kOneSided, 0.0, 2600));
+    }
+    return (*pipeline)->Offsets();
+  }();
+  ASSERT_EQ(offsets.size(), 1u);
+  EXPECT_EQ(offsets[0].source, OffsetSource::kLearned);
+  EXPECT_EQ(offsets[0].places, 1u);
+  EXPECT_GE(learned.accuracy_m, options.self_calibration.max_fix_accuracy_m);
+  EXPECT_LT(learned.estimate.accuracy_m, options.self_calibration.max_fix_accuracy_m);
+
+  // The site's offset: the still model's radius alone.
+  site.offsets.push_back(
+      {{*ParseOui("aa:00:00"), SubBand::k5gLow, RangingMode::kOneSided}, 2600.0});
+  const Fix known = StillFix(site, options, RangingMode::kOneSided, 0.0, 2600, 600);
+  EXPECT_LT(known.accuracy_m, options.self_calibration.max_fix_accuracy_m);
+  EXPECT_DOUBLE_EQ(known.accuracy_m, known.estimate.accuracy_m);
+}
+
 TEST(PipelineTest, RejectsBadOptions) {
   PipelineOptions options;
   options.burst_size = 0;
