@@ -36,11 +36,6 @@ double NegativeLogLikelihood(const std::vector<const CalibrationSample*>& sample
   return total;
 }
 
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return PercentileOfSorted(values, 0.5);
-}
-
 constexpr double kOffsetSearchSpanM = 30.0;  // around the guess
 
 // Coarse scan then golden-section refinement: the likelihood may have side bumps from outliers.

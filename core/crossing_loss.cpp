@@ -19,13 +19,6 @@ double FactorOf(double loss_db, double exponent) {
   return std::pow(10.0, loss_db / (10.0 * exponent));
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
-
 }  // namespace
 
 bool CrossingLossParams::Any() const {

@@ -38,6 +38,14 @@ double PercentileOfSorted(const std::vector<double>& sorted, double q) {
   return sorted[k] + f * (sorted[k + 1] - sorted[k]);
 }
 
+double Median(std::vector<double> values) {
+  if (values.empty()) return kMissingStat;
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  if (values.size() % 2 == 1) return *mid;
+  return 0.5 * (*std::max_element(values.begin(), mid) + *mid);
+}
+
 ErrorStats ComputeErrorStats(std::vector<double> errors) {
   const std::vector<double> sorted = SortedFinite(std::move(errors));
   ErrorStats stats;

@@ -24,6 +24,9 @@ inline constexpr double kMissingStat = std::numeric_limits<double>::quiet_NaN();
 
 // Type-7 percentile of an ascending, non-empty list; q in [0, 1] (clamped).
 double PercentileOfSorted(const std::vector<double>& sorted, double q);
+// P(0.5) of a list in any order (the mean of the two middle values of an even count); NaN when
+// empty.
+double Median(std::vector<double> values);
 
 struct ErrorStats {
   size_t count = 0;
@@ -64,7 +67,8 @@ class TruthTrack : public TruthSource {
 };
 
 // The DESIGN.md sec. 5 object:
-//   {"fixes": N, "error_m": {"median", "p90", "p95", "rms", "max"}, "update_ms": {"median", "p99", "max"}}
+//   {"fixes": N, "error_m": {"median", "p90", "p95", "rms", "max"}, "update_ms": {"median", "p99",
+//   "max"}}
 // with N = error.count and every NaN written as null. Callers may add keys.
 nlohmann::json EvaluationJson(const ErrorStats& error, const LatencyStats& update_ms);
 

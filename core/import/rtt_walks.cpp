@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "core/band.h"
+#include "core/evaluation.h"
 #include "core/file_io.h"
 #include "core/import/csv.h"
 
@@ -430,16 +431,6 @@ Replay MakeReplay(const std::vector<Epoch>& epochs, const std::string& site_file
     replay.truth.push_back(truth);
   }
   return replay;
-}
-
-double Median(std::vector<double> values) {
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
-  const double upper = values[mid];
-  if (values.size() % 2 == 1) return upper;
-  const double lower =
-      *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
-  return 0.5 * (lower + upper);
 }
 
 std::string VenueName(const fs::path& venue_dir) {

@@ -25,6 +25,14 @@ TEST(PercentileTest, InterpolatesLinearlyBetweenOrderStatistics) {
   EXPECT_TRUE(std::isnan(PercentileOfSorted(sorted, kNan)));
 }
 
+TEST(PercentileTest, TheMedianOfAnyOrderIsTheMiddlePercentile) {
+  EXPECT_DOUBLE_EQ(Median({16.0, 1.0, 8.0, 2.0, 4.0}), 4.0);
+  EXPECT_DOUBLE_EQ(Median({8.0, 1.0, 4.0, 2.0}), 3.0);  // the two middle values' mean
+  EXPECT_DOUBLE_EQ(Median({8.0, 1.0, 4.0, 2.0}), PercentileOfSorted({1.0, 2.0, 4.0, 8.0}, 0.5));
+  EXPECT_DOUBLE_EQ(Median({-2.5}), -2.5);
+  EXPECT_TRUE(std::isnan(Median({})));
+}
+
 TEST(ErrorStatsTest, HandComputedFiveElements) {
   const ErrorStats stats = ComputeErrorStats({3.0, 1.0, 4.0, 1.0, 5.0});  // sorted 1 1 3 4 5
   EXPECT_EQ(stats.count, 5u);
