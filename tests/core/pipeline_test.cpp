@@ -211,15 +211,16 @@ TEST(PipelineTest, ADeviceStandingStillGetsTheRadiusOfTheStillModel) {
 TEST(PipelineTest, OffsetsLearnedStandingStillBoundTheRadius) {
   Site site = SquareSite();
   const PipelineOptions options;
-  const Fix learned = StillFix(site, options, RangingMode::kOneSided, 0.0, 2600, 600);
-  const std::vector<LearnedOffset> offsets = [&] {
-    auto pipeline = Pipeline::Create(site, options);
-    for (int k = 0; k < 600; ++k) {
-      (*pipeline)->OnRange(
-          RangesFrom(site, {7.0, 12.0, 1.2}, 0.25 * k, RangingMode::kOneSided, 0.0, 2600));
-    }
-    return (*pipeline)->Offsets();
-  }();
+  auto pipeline = Pipeline::Create(site, options);
+  ASSERT_TRUE(pipeline.has_value()) << pipeline.error().ToString();
+  std::optional<Fix> fix;
+  for (int k = 0; k < 600; ++k) {
+    fix = (*pipeline)->OnRange(
+        RangesFrom(site, {7.0, 12.0, 1.2}, 0.25 * k, RangingMode::kOneSided, 0.0, 2600));
+  }
+  ASSERT_TRUE(fix.has_value());
+  const Fix& learned = *fix;
+  const std::vector<LearnedOffset> offsets = (*pipeline)->Offsets();
   ASSERT_EQ(offsets.size(), 1u);
   EXPECT_EQ(offsets[0].source, OffsetSource::kLearned);
   EXPECT_EQ(offsets[0].places, 1u);

@@ -97,6 +97,16 @@ class SelfCalibrationTest : public ::testing::Test {
       calibrator.Observe(0.25 * e, {{kOdd, 8, range_m}}, PriorFix{0.25 * e, device, 1.2, 1.0});
     }
   }
+  // Epochs `first`.. of ranges to the eight main APs from a device that stands at `device`, the
+  // fix the truth, with the model's noise.
+  void FeedMainStill(SelfCalibrator& calibrator, int first, int epochs,
+                     const Eigen::Vector2d& device, double offset_m) {
+    for (int e = first; e < first + epochs; ++e) {
+      std::vector<ObservedRange> ranges;
+      for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, device, offset_m)});
+      calibrator.Observe(0.25 * e, ranges, PriorFix{0.25 * e, device, 1.2, 1.0});
+    }
+  }
   // The same, walking anywhere on the floor, with the model's noise.
   void FeedOddWalking(SelfCalibrator& calibrator, int epochs, double offset_m, int first) {
     for (int e = first; e < first + epochs; ++e) {
@@ -398,11 +408,7 @@ TEST_F(SelfCalibrationTest, AnOffsetLearnedAtFewPlacesIsNoSurerThanItsFixes) {
   calibrator.Restore({{kMain, 2612.0, 0, OffsetSource::kLearned, false, 5.0}});
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, 0.0);  // not learned from fixes yet
   const Eigen::Vector2d still(22.0, 13.0);
-  for (int e = 0; e < 100; ++e) {
-    std::vector<ObservedRange> ranges;
-    for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, still, 2612.0)});
-    calibrator.Observe(0.25 * e, ranges, PriorFix{0.25 * e, still, 1.2, 1.0});
-  }
+  FeedMainStill(calibrator, 0, 100, still, 2612.0);
   EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);
   EXPECT_EQ(calibrator.Offsets()[0].places, 1u);
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m);
@@ -432,17 +438,10 @@ TEST_F(SelfCalibrationTest, ARestoredOffsetKeepsItsPlacesWhileItsSamplesCount) {
   walked.places = 25;
   calibrator.Restore({walked});
   const Eigen::Vector2d still(22.0, 13.0);
-  auto stand = [&](int first, int epochs) {
-    for (int e = first; e < first + epochs; ++e) {
-      std::vector<ObservedRange> ranges;
-      for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, still, 2612.0)});
-      calibrator.Observe(0.25 * e, ranges, PriorFix{0.25 * e, still, 1.2, 1.0});
-    }
-  };
-  stand(0, 25);  // 200 samples: half the window
+  FeedMainStill(calibrator, 0, 25, still, 2612.0);  // 200 samples: half the window
   EXPECT_EQ(calibrator.Offsets()[0].places, 25u);
   EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m, 1.0, 1e-12);
-  stand(25, 50);  // the window is all new samples, from one place
+  FeedMainStill(calibrator, 25, 50, still, 2612.0);  // the window: new samples, one place
   EXPECT_EQ(calibrator.Offsets()[0].places, 1u);
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m);
 }
