@@ -104,7 +104,8 @@ Result<void> PipelineOptions::Validate() const {
   }
   if (!(evidence_exponent > 0.0 && evidence_exponent <= 1.0) ||
       !(two_sided_evidence_exponent > 0.0 && two_sided_evidence_exponent <= 1.0) ||
-      !(still_evidence_exponent > 0.0 && still_evidence_exponent <= 1.0)) {
+      !(still_evidence_exponent > 0.0 && still_evidence_exponent <= 1.0) ||
+      !(two_sided_still_evidence_exponent > 0.0 && two_sided_still_evidence_exponent <= 1.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "evidence exponents must be in (0, 1]");
   }
   if (burst_size < 1 || burst_size > 31) {
@@ -307,7 +308,7 @@ std::optional<Fix> Pipeline::OnRange(const RangeEvent& event) {
           model, corrected_m, ap_m, MaxDistanceTo(ap_m), options_.rate_step_m,
           one_sided ? options_.evidence_exponent : options_.two_sided_evidence_exponent,
           in_use->sd_m));
-      still_powers_.push_back(one_sided ? StillPower() : 1.0);
+      still_powers_.push_back(one_sided ? StillPower() : TwoSidedStillPower());
     } else {
       // Weights as a user would set them: the reported spread, floored at what the mode can do
       // (one-sided: the paper's sigma at that range).
@@ -443,7 +444,7 @@ double Pipeline::WalkingSpeed(double t_s) const {
 std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
   const double speed_mps = WalkingSpeed(t_s);
   const bool still = options_.motion.adaptive_speed && speed_mps <= options_.motion.min_speed_mps &&
-                     StillPower() < 1.0;
+                     (StillPower() < 1.0 || TwoSidedStillPower() < 1.0);
   if (!still) {
     still_posterior_.reset();
   } else if (still_posterior_) {
@@ -482,7 +483,8 @@ std::optional<Fix> Pipeline::GridFix(double t_s, double dt_s) {
   }
   if (still_posterior_) {
     // Ranges from one place repeat its error: the radius is never smaller than the still model's,
-    // whose one-sided evidence is tempered by still_evidence_exponent (docs/models.md section 3).
+    // whose evidence is tempered by still_evidence_exponent (one-sided ranges, levels) and
+    // two_sided_still_evidence_exponent (docs/models.md section 3).
     // This epoch's other updates are done, so its rate vectors are tempered in place.
     for (size_t i = 0; i < rates_.size(); ++i) {
       if (still_powers_[i] != 1.0) ScaleToPeak(rates_[i], still_powers_[i]);

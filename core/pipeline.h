@@ -89,6 +89,9 @@ struct PipelineOptions {
   // it stopped, whose one-sided ranges (and scan levels beside them) take this exponent instead of
   // evidence_exponent (docs/models.md section 3). Off at evidence_exponent or above.
   double still_evidence_exponent = 0.06;
+  // The same for two-sided ranges, against two_sided_evidence_exponent: off by default (the
+  // rtt-walks walkers, at 0.03-0.06 m/s, look still, and their radius is honest without it).
+  double two_sided_still_evidence_exponent = 0.1;
   int burst_size = 2;
   EstimatePoint point = EstimatePoint::kMean;
   PositionMethod method = PositionMethod::kGrid;
@@ -186,6 +189,9 @@ class Pipeline {
   // The power that turns a rate vector tempered by evidence_exponent into the still model's.
   double StillPower() const {
     return options_.still_evidence_exponent / options_.evidence_exponent;
+  }
+  double TwoSidedStillPower() const {
+    return options_.two_sided_still_evidence_exponent / options_.two_sided_evidence_exponent;
   }
   // The least-squares baselines' fix for one epoch.
   std::optional<Fix> MultilaterationFixAt(double t_s);

@@ -389,6 +389,9 @@ const std::vector<Key>& Keys() {
     }));
     k.push_back(DoubleKey("Model", "StillEvidenceExponent", 0.01, 1.0,
                           [](Config& c) -> double& { return c.pipeline.still_evidence_exponent; }));
+    k.push_back(DoubleKey(
+        "Model", "TwoSidedStillEvidenceExponent", 0.001, 1.0,
+        [](Config& c) -> double& { return c.pipeline.two_sided_still_evidence_exponent; }));
     k.push_back(DoubleKey("Model", "OneSidedOutlierWeight", 0.0, 0.99, [](Config& c) -> double& {
       return c.pipeline.one_sided.outliers.weight;
     }));

@@ -200,6 +200,13 @@ TEST(PipelineTest, ADeviceStandingStillGetsTheRadiusOfTheStillModel) {
   // Two-sided ranges keep their own exponent; nothing stands still without the adaptive speed.
   EXPECT_DOUBLE_EQ(StillFix(site, options, RangingMode::kTwoSided, 1.07, 0, 40).accuracy_m,
                    StillFix(site, same, RangingMode::kTwoSided, 1.07, 0, 40).accuracy_m);
+  // ... unless they have a still exponent of their own (a kiosk): then theirs is the still radius.
+  PipelineOptions kiosk = options;
+  kiosk.two_sided_still_evidence_exponent = 0.01;
+  const Fix two_still = StillFix(site, kiosk, RangingMode::kTwoSided, 1.07, 0, 40);
+  const Fix two_walk = StillFix(site, options, RangingMode::kTwoSided, 1.07, 0, 40);
+  EXPECT_GT(two_still.accuracy_m, 1.3 * two_walk.accuracy_m);
+  EXPECT_EQ(two_still.position_m, two_walk.position_m);
   options.motion.adaptive_speed = same.motion.adaptive_speed = false;
   EXPECT_DOUBLE_EQ(StillFix(site, options, RangingMode::kOneSided, 0.0, 2600, 40).accuracy_m,
                    StillFix(site, same, RangingMode::kOneSided, 0.0, 2600, 40).accuracy_m);
@@ -251,6 +258,9 @@ TEST(PipelineTest, RejectsBadOptions) {
     EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
     options = PipelineOptions{};
     options.still_evidence_exponent = exponent;
+    EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
+    options = PipelineOptions{};
+    options.two_sided_still_evidence_exponent = exponent;
     EXPECT_FALSE(Pipeline::Create(SquareSite(), options).has_value()) << exponent;
   }
 }

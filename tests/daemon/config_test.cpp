@@ -39,7 +39,9 @@ TEST(ConfigTest, EveryKeyIsDocumentedWithItsTrueDefault) {
 TEST(ConfigTest, ValuesAreApplied) {
   auto config = ParseConfig(
       "[Grid]\nCellMeters=0.25\n[Selection]\nStrategy=rssi\n[Ranging]\nRateHz=2\n"
-      "[Model]\nOneSidedOutlierWeight=0.05\nOutlierSpanMeters=300\n[Estimate]\nPoint=mode\n",
+      "[Model]\nOneSidedOutlierWeight=0.05\nOutlierSpanMeters=300\nTwoSidedStillEvidenceExponent=0."
+      "01\n"
+      "[Estimate]\nPoint=mode\n",
       "x.conf");
   ASSERT_TRUE(config.has_value()) << config.error().ToString();
   EXPECT_DOUBLE_EQ(config->pipeline.grid.cell_m, 0.25);
@@ -48,6 +50,7 @@ TEST(ConfigTest, ValuesAreApplied) {
   EXPECT_DOUBLE_EQ(config->pipeline.one_sided.outliers.weight, 0.05);
   EXPECT_DOUBLE_EQ(config->pipeline.two_sided.outliers.span_m, 300.0);  // one span for both
   EXPECT_EQ(config->pipeline.point, core::EstimatePoint::kMode);
+  EXPECT_DOUBLE_EQ(config->pipeline.two_sided_still_evidence_exponent, 0.01);
 }
 
 void ExpectRejected(const std::string& text, std::initializer_list<const char*> want) {
