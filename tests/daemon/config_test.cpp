@@ -39,9 +39,8 @@ TEST(ConfigTest, EveryKeyIsDocumentedWithItsTrueDefault) {
 TEST(ConfigTest, ValuesAreApplied) {
   auto config = ParseConfig(
       "[Grid]\nCellMeters=0.25\n[Selection]\nStrategy=rssi\n[Ranging]\nRateHz=2\n"
-      "[Model]\nOneSidedOutlierWeight=0.05\nOutlierSpanMeters=300\nTwoSidedStillEvidenceExponent=0."
-      "01\n"
-      "[Estimate]\nPoint=mode\n",
+      "[Model]\nOneSidedOutlierWeight=0.05\nOutlierSpanMeters=300\n"
+      "TwoSidedStillEvidenceExponent=0.01\n[Estimate]\nPoint=mode\n",
       "x.conf");
   ASSERT_TRUE(config.has_value()) << config.error().ToString();
   EXPECT_DOUBLE_EQ(config->pipeline.grid.cell_m, 0.25);
