@@ -664,13 +664,17 @@ void SelfCalibrator::Refit(KeyState& state) {
     if (curvature > 0.0) best += 0.5 * kNllStepM * (left - right) / curvature;
   }
   // The samples behind a restored offset would still be in a window that never stopped until
-  // new ones push them out; each sample's log-likelihood being about as curved, their maximum
-  // and the window's combine as a weighted mean.
-  const size_t fresh = state.samples.size();
-  const auto restored = static_cast<double>(RestoredWeight(state));
+  // new ones push them out, and their maximum and the window's combine as a weighted mean. The
+  // samples of one place share its excess, so a restored offset learned at fewer places than the
+  // window's weighs as that share of its samples: learned standing still, one place however long,
+  // it gives way to a walk as the walk reaches new places.
+  const auto fresh = static_cast<double>(state.samples.size());
+  const auto fresh_places = static_cast<double>(state.place_cells.size());
+  const double restored =
+      static_cast<double>(RestoredWeight(state)) *
+      std::min(1.0, static_cast<double>(state.restored_places) / std::max(1.0, fresh_places));
   if (restored > 0.0) {
-    best = (restored * state.restored_offset_m + static_cast<double>(fresh) * best) /
-           (restored + static_cast<double>(fresh));
+    best = (restored * state.restored_offset_m + fresh * best) / (restored + fresh);
   }
   const double step = std::clamp(best - current, -options_.max_step_m, options_.max_step_m);
   state.learned.offset_m = current + step;

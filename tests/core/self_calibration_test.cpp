@@ -31,6 +31,13 @@ const OffsetKey kMain{*ParseOui("a0:00:00"), SubBand::k5gLow, RangingMode::kOneS
 const OffsetKey kOdd{*ParseOui("d0:00:00"), SubBand::k5gLow, RangingMode::kOneSided};
 const OffsetKey kLate{*ParseOui("a0:00:00"), SubBand::k2g4, RangingMode::kOneSided};
 
+// An offset learned along a walk before a restart: `n` samples from as many places as count.
+LearnedOffset Walked(const OffsetKey& key, double offset_m, size_t n, double sd_m) {
+  LearnedOffset offset{key, offset_m, n, OffsetSource::kLearned, false, sd_m};
+  offset.places = kMostOffsetPlaces;
+  return offset;
+}
+
 class SelfCalibrationTest : public ::testing::Test {
  protected:
   SelfCalibrationTest()
@@ -326,7 +333,7 @@ TEST_F(SelfCalibrationTest, LearningWithGoodFixesConvergesInBoundedSteps) {
 // offset with nothing behind it gives way to them.
 TEST_F(SelfCalibrationTest, ARestoredOffsetWeighsAsTheSamplesBehindIt) {
   SelfCalibrator weighty(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-  weighty.Restore({{kMain, 2616.0, 1000, OffsetSource::kLearned, false, 0.5}});
+  weighty.Restore({Walked(kMain, 2616.0, 1000, 0.5)});
   Feed(weighty, 125, 2612.0, /*fixes=*/true);  // 1000 samples
   EXPECT_NEAR(weighty.Offset(kMain)->offset_m, 2614.0, 0.5);
 
@@ -342,11 +349,24 @@ TEST_F(SelfCalibrationTest, ARestoredOffsetIsForgottenOnceTheWindowIsFull) {
   SelfCalibrationOptions options;
   options.window = 400;
   SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
-  calibrator.Restore({{kMain, 2616.0, 5000, OffsetSource::kLearned, false, 0.5}});
+  calibrator.Restore({Walked(kMain, 2616.0, 5000, 0.5)});
   Feed(calibrator, 25, 2612.0, /*fixes=*/true);  // 200 samples: half the window is new
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2614.0, 0.6);
   Feed(calibrator, 75, 2612.0, /*fixes=*/true, 0.0, 25);
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 0.5);
+}
+
+// The samples of one place share its excess: an offset learned standing still weighs as one
+// place, however many samples stand behind it, and a walk's places outweigh it.
+TEST_F(SelfCalibrationTest, ARestoredOffsetLearnedAtOnePlaceGivesWayToAWalk) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  LearnedOffset still{kMain, 2616.0, 5000, OffsetSource::kLearned, false, 0.5};
+  still.places = 1;
+  calibrator.Restore({still});
+  Feed(calibrator, 250, 2612.0, /*fixes=*/true);  // 2000 samples from the floor's 24 cells
+  EXPECT_EQ(calibrator.Offsets()[0].places, 24u);
+  // As 5000 samples it would hold the offset near 2614.9 m.
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
 }
 
 // A refit reads the window's likelihood from a table kept up to date sample by sample: after the
@@ -357,8 +377,8 @@ TEST_F(SelfCalibrationTest, TheRefitIsTheWindowsMaximumLikelihoodOffset) {
   options.window = 40;
   options.refit_every = 8;  // one refit at the end of every epoch of eight ranges
   SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
-  calibrator.Restore({{kMain, 2640.0, 100, OffsetSource::kLearned, false, 5.0}});  // 28 m off
-  std::vector<std::pair<double, double>> fed;  // (range, distance)
+  calibrator.Restore({Walked(kMain, 2640.0, 100, 5.0)});  // 28 m off
+  std::vector<std::pair<double, double>> fed;             // (range, distance)
   for (int e = 0; e < 150; ++e) {
     const Eigen::Vector2d device = AnywhereOnTheFloor();
     std::vector<ObservedRange> ranges;
@@ -385,7 +405,7 @@ TEST_F(SelfCalibrationTest, TheRefitIsTheWindowsMaximumLikelihoodOffset) {
 
 TEST_F(SelfCalibrationTest, OutliersAndUnconfidentFixesDoNotMoveIt) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-  calibrator.Restore({{kMain, 2612.0, 100, OffsetSource::kLearned, false, 1.0}});
+  calibrator.Restore({Walked(kMain, 2612.0, 100, 1.0)});
   Feed(calibrator, 150, 2612.0, /*fixes=*/true, /*wild=*/0.2);
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.5);
   // Fixes less confident than the threshold teach nothing.
@@ -462,8 +482,8 @@ TEST_F(SelfCalibrationTest, SiteOffsetsStayAndTwoSidedKeysStartAtZero) {
 
 TEST_F(SelfCalibrationTest, RestoredOffsetsAreUsedAtOnceAndPriorsAreNotRestored) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-  calibrator.Restore({{kMain, 2611.0, 5000, OffsetSource::kLearned, false, 0.7},
-                      {kOdd, 2618.0, 0, OffsetSource::kPrior, false, 0.0}});
+  calibrator.Restore(
+      {Walked(kMain, 2611.0, 5000, 0.7), {kOdd, 2618.0, 0, OffsetSource::kPrior, false, 0.0}});
   ASSERT_TRUE(calibrator.Offset(kMain).has_value());
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2611.0);
   EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kRestored);
@@ -477,7 +497,7 @@ TEST_F(SelfCalibrationTest, AStaleRestoredOffsetIsFoundAndLearnedAgain) {
   for (const bool fixes : {true, false}) {
     SCOPED_TRACE(fixes ? "with fixes" : "without fixes");
     SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-    calibrator.Restore({{kMain, 2762.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    calibrator.Restore({Walked(kMain, 2762.0, 5000, 0.5)});
     Feed(calibrator, 7, 2612.0, fixes);  // 56 ranges: not checked yet
     EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
     Feed(calibrator, 1, 2612.0, fixes, 0.0, 7);
@@ -502,7 +522,7 @@ TEST_F(SelfCalibrationTest, AStaleRestoredOffsetIsFoundAndLearnedAgain) {
 // that follows has 10 m and does not.
 TEST_F(SelfCalibrationTest, ACheckFromTheFloorIsFollowedByOneFromFixes) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-  calibrator.Restore({{kMain, 2637.0, 5000, OffsetSource::kLearned, false, 0.5}});
+  calibrator.Restore({Walked(kMain, 2637.0, 5000, 0.5)});
   Feed(calibrator, 16, 2612.0, /*fixes=*/false);  // two floor checks' worth
   EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, 2637.0);
@@ -527,14 +547,14 @@ TEST_F(SelfCalibrationTest, OneApHeardFromOnePlaceChecksAnOffsetNoCloserThanTheF
   const Eigen::Vector2d kiosk(10.0, 10.0);
   {
     SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-    calibrator.Restore({{kOdd, 455.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    calibrator.Restore({Walked(kOdd, 455.0, 5000, 0.5)});
     FeedStill(calibrator, 200, kiosk, 455.0, 25.0);
     EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
     EXPECT_EQ(calibrator.Offsets()[0].source, OffsetSource::kLearned);  // refined, not restarted
   }
   {
     SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-    calibrator.Restore({{kOdd, 605.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    calibrator.Restore({Walked(kOdd, 605.0, 5000, 0.5)});
     FeedStill(calibrator, 60, kiosk, 455.0, 0.0);
     const std::vector<StaleOffset> stale = calibrator.TakeStaleOffsets();
     ASSERT_EQ(stale.size(), 1u);
@@ -542,7 +562,7 @@ TEST_F(SelfCalibrationTest, OneApHeardFromOnePlaceChecksAnOffsetNoCloserThanTheF
   }
   {
     SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-    calibrator.Restore({{kOdd, 480.0, 5000, OffsetSource::kLearned, false, 0.5}});
+    calibrator.Restore({Walked(kOdd, 480.0, 5000, 0.5)});
     FeedStill(calibrator, 120, kiosk, 455.0, 0.0);
     EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
     FeedOddWalking(calibrator, 60, 455.0, 120);
@@ -581,7 +601,7 @@ TEST_F(SelfCalibrationTest, AStaleSiteOffsetIsReportedAndReplacedOnlyWhenRefined
 
 TEST_F(SelfCalibrationTest, ARestoredOffsetTheRangesBearOutIsKept) {
   SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
-  calibrator.Restore({{kMain, 2620.0, 1000, OffsetSource::kLearned, false, 0.5}});  // 8 m off
+  calibrator.Restore({Walked(kMain, 2620.0, 1000, 0.5)});  // 8 m off
   Feed(calibrator, 125, 2612.0, /*fixes=*/true);
   EXPECT_TRUE(calibrator.TakeStaleOffsets().empty());
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2616.0, 0.6);  // half its samples' weight
