@@ -39,6 +39,12 @@ constexpr size_t kMinFixClusters = 3;
 constexpr double kNllStepM = 0.25;
 constexpr double kNllMarginM = 5.0;
 
+// The 10 m cell of the floor a fix is in: the place its samples share an excess with.
+std::pair<int, int> PlaceCell(const Eigen::Vector2d& fix_m) {
+  return {static_cast<int>(std::floor(fix_m.x() / kClusterCellM)),
+          static_cast<int>(std::floor(fix_m.y() / kClusterCellM))};
+}
+
 // The joint floor start: its lattice of places; how far each round searches (the first twice a
 // floor start's doubt, or the floor's farthest distance if that is more), in how many steps a
 // round's first scan goes, and the finest step; how many recent ranges a key needs to take part;
@@ -322,6 +328,7 @@ void SelfCalibrator::Initialise(KeyState& state) {
   state.usable = true;
   // Learning starts afresh: the samples kept are those with a distance.
   std::erase_if(state.samples, [](const Sample& sample) { return sample.distance_m < 0.0; });
+  for (const Sample& sample : state.samples) CountInCell(state, sample, 1);
 }
 
 bool SelfCalibrator::JointStartsOpen() const {
@@ -545,7 +552,7 @@ void SelfCalibrator::Adopt(KeyState& state, const InitialEstimate& estimate, siz
   state.learned.source = OffsetSource::kInitialised;
   state.learned.mismatch =
       std::fabs(estimate.offset_m - Prior(state.learned.key)) > options_.mismatch_m;
-  state.nll.clear();
+  ClearNll(state);
   state.since_refit = 0;
 }
 
@@ -588,10 +595,7 @@ size_t SelfCalibrator::RestoredWeight(const KeyState& state) const {
 }
 
 void SelfCalibrator::NotePlace(KeyState& state, const Eigen::Vector2d& fix_m) const {
-  if (state.place_cells.size() < kMostOffsetPlaces) {
-    state.place_cells.emplace(static_cast<int>(std::floor(fix_m.x() / kClusterCellM)),
-                              static_cast<int>(std::floor(fix_m.y() / kClusterCellM)));
-  }
+  if (state.place_cells.size() < kMostOffsetPlaces) state.place_cells.insert(PlaceCell(fix_m));
   // A restored offset's places count while its samples do (the cells may be the same ones).
   state.learned.places = RestoredWeight(state) > 0
                              ? std::max(state.restored_places, state.place_cells.size())
@@ -607,11 +611,35 @@ double SelfCalibrator::RefitReachM() const { return std::max(10.0, 4.0 * options
 
 void SelfCalibrator::AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
                               size_t last) const {
+  if (sample.cell < 0) return;
+  std::vector<double>& nll = state.cells[static_cast<size_t>(sample.cell)].nll;
   const ObservationModel& model = ModelFor(state.learned.key.mode);
   for (size_t k = first; k < last; ++k) {
     const double offset = state.nll_low_m + static_cast<double>(k) * kNllStepM;
-    state.nll[k] -= sign * std::log(model.Density(sample.measured_m - offset, sample.distance_m));
+    nll[k] -= sign * std::log(model.Density(sample.measured_m - offset, sample.distance_m));
   }
+}
+
+int32_t SelfCalibrator::CellOf(KeyState& state, const Eigen::Vector2d& fix_m) {
+  const auto [it, inserted] =
+      state.cell_of.emplace(PlaceCell(fix_m), static_cast<int32_t>(state.cells.size()));
+  if (inserted) state.cells.emplace_back();
+  return it->second;
+}
+
+void SelfCalibrator::CountInCell(KeyState& state, const Sample& sample, int sign) {
+  if (sample.cell < 0) return;
+  CellNll& cell = state.cells[static_cast<size_t>(sample.cell)];
+  if (sign > 0) {
+    if (cell.samples++ == 0 && state.nll_size > 0) cell.nll.assign(state.nll_size, 0.0);
+  } else if (--cell.samples == 0) {
+    cell.nll = {};  // a place left behind holds no memory
+  }
+}
+
+void SelfCalibrator::ClearNll(KeyState& state) {
+  state.nll_size = 0;
+  for (CellNll& cell : state.cells) cell.nll = {};
 }
 
 void SelfCalibrator::RecentreNll(KeyState& state, double centre_m) const {
@@ -620,18 +648,24 @@ void SelfCalibrator::RecentreNll(KeyState& state, double centre_m) const {
   // The new table stays on the old one's lattice, so the entries both cover are kept and only
   // the new ones are summed over the window: a move costs the window times the entries it adds.
   const ptrdiff_t shift =
-      state.nll.empty() ? size : std::lround((centre_m - half_m - state.nll_low_m) / kNllStepM);
+      state.nll_size == 0 ? size : std::lround((centre_m - half_m - state.nll_low_m) / kNllStepM);
   if (std::abs(shift) >= size) {
     state.nll_low_m = centre_m - half_m;
-    state.nll.assign(static_cast<size_t>(size), 0.0);
+    state.nll_size = static_cast<size_t>(size);
+    for (CellNll& cell : state.cells) {
+      if (cell.samples > 0) cell.nll.assign(state.nll_size, 0.0);
+    }
     for (const Sample& sample : state.samples) AddToNll(state, sample, 1.0);
     return;
   }
-  std::vector<double> moved(static_cast<size_t>(size), 0.0);
-  for (ptrdiff_t k = std::max<ptrdiff_t>(0, -shift); k < std::min(size, size - shift); ++k) {
-    moved[static_cast<size_t>(k)] = state.nll[static_cast<size_t>(k + shift)];
+  for (CellNll& cell : state.cells) {
+    if (cell.samples == 0) continue;
+    std::vector<double> moved(static_cast<size_t>(size), 0.0);
+    for (ptrdiff_t k = std::max<ptrdiff_t>(0, -shift); k < std::min(size, size - shift); ++k) {
+      moved[static_cast<size_t>(k)] = cell.nll[static_cast<size_t>(k + shift)];
+    }
+    cell.nll = std::move(moved);
   }
-  state.nll = std::move(moved);
   state.nll_low_m += static_cast<double>(shift) * kNllStepM;
   const size_t first = shift > 0 ? static_cast<size_t>(size - shift) : 0;
   const size_t last = shift > 0 ? static_cast<size_t>(size) : static_cast<size_t>(-shift);
@@ -644,22 +678,33 @@ void SelfCalibrator::Refit(KeyState& state) {
   const double current = state.learned.offset_m;
   const double reach = RefitReachM();
   const bool covered =
-      !state.nll.empty() && current - reach >= state.nll_low_m &&
-      current + reach <= state.nll_low_m + static_cast<double>(state.nll.size() - 1) * kNllStepM;
+      state.nll_size > 0 && current - reach >= state.nll_low_m &&
+      current + reach <= state.nll_low_m + static_cast<double>(state.nll_size - 1) * kNllStepM;
   if (!covered) RecentreNll(state, current);
   const auto first =
       static_cast<size_t>(std::ceil((current - reach - state.nll_low_m) / kNllStepM));
   const auto last =
-      std::min(state.nll.size() - 1,
+      std::min(state.nll_size - 1,
                static_cast<size_t>(std::floor((current + reach - state.nll_low_m) / kNllStepM)));
+  // A cell weighs as its samples up to the window's mean per cell: a place where the device
+  // stood for minutes counts as one place, not as the walk that follows it.
+  size_t occupied = 0;
+  for (const CellNll& cell : state.cells) occupied += cell.samples > 0 ? 1 : 0;
+  const double per_cell = static_cast<double>(state.samples.size()) /
+                          static_cast<double>(std::max<size_t>(1, occupied));
+  std::vector<double> nll(last + 1, 0.0);
+  for (const CellNll& cell : state.cells) {
+    if (cell.samples == 0) continue;
+    const double weight = std::min(1.0, per_cell / static_cast<double>(cell.samples));
+    for (size_t k = first; k <= last; ++k) nll[k] += weight * cell.nll[k];
+  }
   size_t best_k = first;
   for (size_t k = first; k <= last; ++k) {
-    if (state.nll[k] < state.nll[best_k]) best_k = k;
+    if (nll[k] < nll[best_k]) best_k = k;
   }
   double best = state.nll_low_m + static_cast<double>(best_k) * kNllStepM;
   if (best_k > first && best_k < last) {
-    const double left = state.nll[best_k - 1], middle = state.nll[best_k],
-                 right = state.nll[best_k + 1];
+    const double left = nll[best_k - 1], middle = nll[best_k], right = nll[best_k + 1];
     const double curvature = left - 2.0 * middle + right;
     if (curvature > 0.0) best += 0.5 * kNllStepM * (left - right) / curvature;
   }
@@ -710,8 +755,9 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       distance_m = (ap_positions_m_[range.ap_index] - device).norm();
     }
     if (state.learned.source == OffsetSource::kPrior && range.key.mode == RangingMode::kOneSided) {
-      state.samples.push_back(
-          {range.measured_m, static_cast<float>(distance_m), static_cast<int32_t>(range.ap_index)});
+      state.samples.push_back({range.measured_m, static_cast<float>(distance_m),
+                               static_cast<int32_t>(range.ap_index),
+                               confident ? CellOf(state, prior->position_m) : -1});
       if (state.samples.size() >= options_.init_samples) Initialise(state);
       // Waiting for fixes: keep the freshest collection, half of it with distances at most.
       while (state.samples.size() > options_.floor_init_patience * options_.init_samples) {
@@ -729,12 +775,14 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
     }
     if (site_kept || !confident) continue;
     const Sample sample{range.measured_m, static_cast<float>(distance_m),
-                        static_cast<int32_t>(range.ap_index)};
+                        static_cast<int32_t>(range.ap_index), CellOf(state, prior->position_m)};
     state.samples.push_back(sample);
     NotePlace(state, prior->position_m);
+    CountInCell(state, sample, 1);
     AddToNll(state, sample, 1.0);
     while (state.samples.size() > options_.window) {
       AddToNll(state, state.samples.front(), -1.0);
+      CountInCell(state, state.samples.front(), -1);
       state.samples.pop_front();
     }
     if (++state.since_refit >= options_.refit_every) Refit(state);
@@ -800,7 +848,9 @@ void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
     state.floor_checked = false;
     state.first_ranges.clear();
     state.samples.clear();
-    state.nll.clear();
+    ClearNll(state);
+    state.cells.clear();
+    state.cell_of.clear();
     state.since_refit = 0;
   }
 }

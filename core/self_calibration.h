@@ -204,16 +204,26 @@ class SelfCalibrator {
     double measured_m;
     float distance_m;  // from the prior fix; negative while initialising (unknown)
     int32_t ap_index;
+    int32_t cell = -1;  // the fix's 10 m cell, an index into KeyState::cells (-1: no fix)
+  };
+  // One 10 m cell's learning samples: how many, and their table (see KeyState::nll_size).
+  struct CellNll {
+    size_t samples = 0;
+    std::vector<double> nll;
   };
   struct KeyState {
     LearnedOffset learned;
     std::deque<Sample> samples;
     size_t since_refit = 0;
     bool usable = false;  // its ranges may go into the filter
-    // The learning samples' negative log-likelihood at offsets nll_low_m + k * kNllStepM, kept up
-    // to date as samples come and go, so that a refit costs no more than an epoch's ranges (a
-    // refit over the whole window took 37 ms). Empty until the first refit builds it.
-    std::vector<double> nll;
+    // The learning samples' negative log-likelihood at offsets nll_low_m + k * kNllStepM, one
+    // table per cell of nll_size entries, kept up to date as samples come and go, so that a refit
+    // costs no more than an epoch's ranges (a refit over the whole window took 37 ms). A cell's
+    // samples share the place's excess, so a refit weighs a cell as at most the window's mean
+    // samples per cell. nll_size is 0 until the first refit builds the tables.
+    std::map<std::pair<int, int>, int32_t> cell_of;
+    std::vector<CellNll> cells;
+    size_t nll_size = 0;
     double nll_low_m = 0.0;
     // A restored offset and how many samples it stands for (0: none restored).
     double restored_offset_m = 0.0;
@@ -262,8 +272,13 @@ class SelfCalibrator {
   void AddToNll(KeyState& state, const Sample& sample, double sign, size_t first,
                 size_t last) const;
   void AddToNll(KeyState& state, const Sample& sample, double sign) const {
-    AddToNll(state, sample, sign, 0, state.nll.size());
+    AddToNll(state, sample, sign, 0, state.nll_size);
   }
+  // The cell index of a fix at `fix_m`, made when new.
+  static int32_t CellOf(KeyState& state, const Eigen::Vector2d& fix_m);
+  // Counts a learning sample in (sign 1) or out (-1) of its cell, whose table starts empty.
+  static void CountInCell(KeyState& state, const Sample& sample, int sign);
+  static void ClearNll(KeyState& state);
   // Centres the table on `centre_m`, keeping the entries it already has.
   void RecentreNll(KeyState& state, double centre_m) const;
   double RefitReachM() const;

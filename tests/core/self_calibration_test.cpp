@@ -369,9 +369,23 @@ TEST_F(SelfCalibrationTest, ARestoredOffsetLearnedAtOnePlaceGivesWayToAWalk) {
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
 }
 
+// The same within one run: ten minutes standing at one place whose excess looks like a 4 m higher
+// offset, then a walk. The stay's samples stay in the window, but its place weighs as one of the
+// window's places, so the walk's places outweigh it.
+TEST_F(SelfCalibrationTest, AStayWeighsAsOnePlaceOfTheWindow) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2616.0, 0, OffsetSource::kLearned, false, 0.5}});
+  FeedMainStill(calibrator, 0, 625, Eigen::Vector2d(22.0, 13.0), 2616.0);  // 5000 samples
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2616.0, 0.5);
+  Feed(calibrator, 250, 2612.0, /*fixes=*/true, 0.0, 625);  // 2000 samples from 24 cells
+  // As 5000 samples the stay would hold the offset near 2614.9 m.
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
+}
+
 // A refit reads the window's likelihood from a table kept up to date sample by sample: after the
 // window has slid on many times, and the offset has moved far enough for the table to move with it,
-// the offset is still the maximum-likelihood one of the window's samples, found by brute force.
+// the offset is still the maximum-likelihood one of the window's samples, found by brute force
+// (each epoch is at a place of its own, so no place weighs less than its samples).
 TEST_F(SelfCalibrationTest, TheRefitIsTheWindowsMaximumLikelihoodOffset) {
   SelfCalibrationOptions options;
   options.window = 40;
