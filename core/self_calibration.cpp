@@ -586,7 +586,7 @@ void SelfCalibrator::CheckFirstRanges(KeyState& state) {
   // own samples stay, since a (range, distance) pair does not depend on the offset.
   state.restored_samples = 0;
   state.restored_places = 0;
-  state.learned.places = state.place_cells.size();
+  state.learned.places = state.places;
 }
 
 size_t SelfCalibrator::RestoredWeight(const KeyState& state) const {
@@ -594,12 +594,15 @@ size_t SelfCalibrator::RestoredWeight(const KeyState& state) const {
   return std::min(state.restored_samples, options_.window - std::min(options_.window, fresh));
 }
 
-void SelfCalibrator::NotePlace(KeyState& state, const Eigen::Vector2d& fix_m) const {
-  if (state.place_cells.size() < kMostOffsetPlaces) state.place_cells.insert(PlaceCell(fix_m));
+void SelfCalibrator::NotePlace(KeyState& state, int32_t cell) const {
+  CellNll& place = state.cells[static_cast<size_t>(cell)];
+  if (!place.learned_at && state.places < kMostOffsetPlaces) {
+    place.learned_at = true;
+    ++state.places;
+  }
   // A restored offset's places count while its samples do (the cells may be the same ones).
-  state.learned.places = RestoredWeight(state) > 0
-                             ? std::max(state.restored_places, state.place_cells.size())
-                             : state.place_cells.size();
+  state.learned.places =
+      RestoredWeight(state) > 0 ? std::max(state.restored_places, state.places) : state.places;
 }
 
 double SelfCalibrator::PlaceDoubt(const KeyState& state) const {
@@ -714,7 +717,7 @@ void SelfCalibrator::Refit(KeyState& state) {
   // window's weighs as that share of its samples: learned standing still, one place however long,
   // it gives way to a walk as the walk reaches new places.
   const auto fresh = static_cast<double>(state.samples.size());
-  const auto fresh_places = static_cast<double>(state.place_cells.size());
+  const auto fresh_places = static_cast<double>(state.places);
   const double restored =
       static_cast<double>(RestoredWeight(state)) *
       std::min(1.0, static_cast<double>(state.restored_places) / std::max(1.0, fresh_places));
@@ -777,7 +780,7 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
     const Sample sample{range.measured_m, static_cast<float>(distance_m),
                         static_cast<int32_t>(range.ap_index), CellOf(state, prior->position_m)};
     state.samples.push_back(sample);
-    NotePlace(state, prior->position_m);
+    NotePlace(state, sample.cell);
     CountInCell(state, sample, 1);
     AddToNll(state, sample, 1.0);
     while (state.samples.size() > options_.window) {
@@ -841,7 +844,7 @@ void SelfCalibrator::Restore(const std::vector<LearnedOffset>& offsets) {
     state.restored_offset_m = offset.offset_m;
     state.restored_samples = offset.n;
     state.restored_places = offset.places;
-    state.place_cells.clear();
+    state.places = 0;
     // A one-sided offset may have changed since it was saved (another NIC, new AP firmware):
     // its first ranges are checked the way a first start would initialise it.
     state.checking = offset.key.mode == RangingMode::kOneSided;

@@ -44,7 +44,6 @@
 #include <deque>
 #include <map>
 #include <optional>
-#include <set>
 #include <span>
 #include <string>
 #include <string_view>
@@ -210,6 +209,7 @@ class SelfCalibrator {
   struct CellNll {
     size_t samples = 0;
     std::vector<double> nll;
+    bool learned_at = false;  // a learning sample came from it (it counts as a place)
   };
   struct KeyState {
     LearnedOffset learned;
@@ -236,8 +236,9 @@ class SelfCalibrator {
     bool from_site = false;  // the site gave it (it may have been refined since)
     std::deque<Sample> first_ranges;
     bool joint = false;  // started from the floor while joint starts are made: takes them
-    // The cells of the fixes its samples came from, and a restored offset's count of them.
-    std::set<std::pair<int, int>> place_cells;
+    // How many cells its learning samples came from (up to kMostOffsetPlaces), and a restored
+    // offset's count of them.
+    size_t places = 0;
     size_t restored_places = 0;
   };
   // A one-sided range of a recent epoch, with or without an offset yet.
@@ -284,8 +285,8 @@ class SelfCalibrator {
   double RefitReachM() const;
   // How many of a restored offset's samples a window that never stopped would still hold.
   size_t RestoredWeight(const KeyState& state) const;
-  // Notes the cell of a sample's fix, and counts the key's places (learned.places).
-  void NotePlace(KeyState& state, const Eigen::Vector2d& fix_m) const;
+  // Notes the cell of a learning sample as a place, and counts the key's places (learned.places).
+  void NotePlace(KeyState& state, int32_t cell) const;
   double PlaceDoubt(const KeyState& state) const;
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);
