@@ -5,8 +5,10 @@
 #include <cstdio>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <numeric>
 #include <span>
+#include <tuple>
 #include <utility>
 
 #include "core/band.h"
@@ -61,6 +63,14 @@ constexpr size_t kJointCommonStride = 4;
 // A floor so large that 4 m would give more places than this gets a coarser lattice: an estimate's
 // cost grows with the places (the hotel has 891).
 constexpr double kJointMostPlaces = 2000.0;
+// The still start's reach round a place's median offset, and the spacing of its finer grid.
+constexpr double kStillReachM = 8.0;
+constexpr double kStillFineM = 1.0;
+constexpr size_t kStillFittedPlaces = 8;
+// How far a walker goes in an epoch (1.4 m/s, 4 epochs a second), for the walk that judges the
+// still start; and how near (in lattice spacings) the lattice's neighbours of a place are.
+constexpr double kWalkerStepM = 0.35;
+constexpr double kNeighbourSpacings = 1.5;
 
 // The least of f within `reach_m` of `centre_m`: a scan in kJointScanSteps steps (of 2 m at the
 // least), then scans a quarter as coarse around the best point, and a golden-section search at the
@@ -137,8 +147,8 @@ SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
   }
   if (options_.enabled && options_.joint_epochs > 0) {
     const double free_m2 = static_cast<double>(map.free_count()) * map.cell_m() * map.cell_m();
-    lattice_m_ =
-        FreeFloorLattice(map, std::max(kJointLatticeM, std::sqrt(free_m2 / kJointMostPlaces)));
+    lattice_spacing_m_ = std::max(kJointLatticeM, std::sqrt(free_m2 / kJointMostPlaces));
+    lattice_m_ = FreeFloorLattice(map, lattice_spacing_m_);
     double farthest_m = 0.0;
     for (const Eigen::Vector3d& ap : ap_positions_m_) {
       for (const Eigen::Vector3d& place : lattice_m_) {
@@ -147,6 +157,16 @@ SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
     }
     farthest_m_ = farthest_m;
     distance_bins_ = static_cast<size_t>(std::lround(farthest_m / kDistanceBinM)) + 1;
+    lattice_neighbours_.resize(lattice_m_.size());
+    for (size_t p = 0; p < lattice_m_.size(); ++p) {
+      for (size_t q = 0; q < lattice_m_.size(); ++q) {
+        const Eigen::Vector3d apart_m = lattice_m_[q] - lattice_m_[p];
+        if (q != p && std::fabs(apart_m.z()) < 1e-6 &&
+            apart_m.head<2>().norm() <= kNeighbourSpacings * lattice_spacing_m_) {
+          lattice_neighbours_[p].push_back(static_cast<uint32_t>(q));
+        }
+      }
+    }
     for (const Eigen::Vector3d& ap : ap_positions_m_) {
       std::vector<uint32_t>& bins = lattice_bins_.emplace_back();
       for (const Eigen::Vector3d& place : lattice_m_) {
@@ -340,7 +360,10 @@ void SelfCalibrator::RecordEpoch(const std::vector<ObservedRange>& ranges) {
   ++epochs_;
   if (lattice_m_.empty()) return;
   // The density table is the most of the joint starts' memory: each late start builds it again.
-  if (!JointStartsOpen()) std::vector<float>().swap(fit_table_);
+  if (!JointStartsOpen()) {
+    std::vector<float>().swap(fit_table_);
+    std::vector<float>().swap(fit_nll_);
+  }
   std::vector<EpochRange>& epoch = recent_epochs_.emplace_back();
   for (const ObservedRange& range : ranges) {
     if (range.key.mode == RangingMode::kOneSided) {
@@ -383,6 +406,10 @@ void SelfCalibrator::BuildFitTable() {
                    std::span<float>(&fit_table_[k * distance_bins_], distance_bins_));
   }
   fit_floor_ = static_cast<float>(model.Density(1e6, 10.0));
+  fit_nll_.resize(fit_table_.size());
+  for (size_t i = 0; i < fit_table_.size(); ++i) {
+    fit_nll_[i] = -std::log(std::max(fit_floor_, fit_table_[i]));
+  }
 }
 
 void SelfCalibrator::MultiplyFit(int ap_index, double corrected_m, std::span<const uint32_t> places,
@@ -432,14 +459,9 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
                       : usable    ? it->second.learned.offset_m
                                   : FloorMixtureEstimate(RangingMode::kOneSided, ranges));
   }
-  struct Range {
-    size_t key;
-    int32_t ap_index;
-    double measured_m;
-  };
-  std::vector<std::vector<Range>> epochs;
+  std::vector<std::vector<JointRange>> epochs;
   for (const std::vector<EpochRange>& epoch : recent_epochs_) {
-    std::vector<Range> kept;
+    std::vector<JointRange> kept;
     for (const EpochRange& range : epoch) {
       if (auto it = index.find(range.key); it != index.end()) {
         kept.push_back({it->second, range.ap_index, range.measured_m});
@@ -463,7 +485,7 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
       for (size_t e = 0; e < epochs.size(); e += kJointCommonStride) {
         bool moves = false;
         std::fill(product.begin(), product.end(), 1.0);
-        for (const Range& range : epochs[e]) {
+        for (const JointRange& range : epochs[e]) {
           moves = moves || moved[range.key];
           const double shift = moved[range.key] ? shift_m : 0.0;
           MultiplyFit(range.ap_index, range.measured_m - offsets[range.key] - shift, every_place,
@@ -484,18 +506,18 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
       if (!moved[j]) continue;
       // The other keys' part of each of key j's epochs, over the places they leave plausible.
       struct Epoch {
-        const std::vector<Range>* ranges;
+        const std::vector<JointRange>* ranges;
         std::vector<uint32_t> places;
         std::vector<double> others;
       };
       std::vector<Epoch> own;
-      for (const std::vector<Range>& epoch : epochs) {
+      for (const std::vector<JointRange>& epoch : epochs) {
         if (std::none_of(epoch.begin(), epoch.end(),
-                         [&](const Range& range) { return range.key == j; })) {
+                         [&](const JointRange& range) { return range.key == j; })) {
           continue;
         }
         std::fill(product.begin(), product.end(), 1.0);
-        for (const Range& range : epoch) {
+        for (const JointRange& range : epoch) {
           if (range.key != j) {
             MultiplyFit(range.ap_index, range.measured_m - offsets[range.key], every_place,
                         product);
@@ -516,7 +538,7 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
         double total = 0.0;
         for (const Epoch& epoch : own) {
           live.assign(epoch.others.begin(), epoch.others.end());
-          for (const Range& range : *epoch.ranges) {
+          for (const JointRange& range : *epoch.ranges) {
             if (range.key == j) {
               MultiplyFit(range.ap_index, range.measured_m - offset_m, epoch.places, live);
             }
@@ -528,11 +550,170 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
       offsets[j] = CoarseToFineScan(alone, offsets[j], reach_m);
     }
   }
+  // A device that stands still gives every epoch from one place, which the fit above, a place of
+  // its own for each epoch, misreads: there an offset can put the place at the floor's edge, and
+  // the fixes then agree with it (BENCHMARKS, "The still start"). So the offsets fitted at one
+  // place are the other candidate, and the one under which the epochs are likelier with the
+  // device walking is taken.
+  if (std::vector<double> still = StillOffsets(epochs, offsets, moved);
+      still != offsets && WalkNll(epochs, still) < WalkNll(epochs, offsets)) {
+    offsets = std::move(still);
+  }
   std::map<OffsetKey, double> joint;
   for (size_t j = 0; j < keys.size(); ++j) {
     if (moved[j]) joint[keys[j]] = offsets[j];
   }
   return joint;
+}
+
+double SelfCalibrator::FitNll(double corrected_m, uint32_t bin) const {
+  const double u = (corrected_m - kMixtureLowM) / kMixtureStepM;
+  const size_t steps = fit_nll_.size() / distance_bins_;
+  if (!(u >= 0.0 && u < static_cast<double>(steps - 1)) || bin >= distance_bins_) {
+    return -std::log(fit_floor_);
+  }
+  const auto k = static_cast<size_t>(u);
+  const double fraction = u - static_cast<double>(k);
+  const float low = fit_nll_[k * distance_bins_ + bin];
+  const float high = fit_nll_[(k + 1) * distance_bins_ + bin];
+  return low + fraction * (high - low);
+}
+
+std::vector<double> SelfCalibrator::StillOffsets(const std::vector<std::vector<JointRange>>& epochs,
+                                                 const std::vector<double>& offsets,
+                                                 const std::vector<bool>& moved) const {
+  // At one place the epochs are one bag of ranges: each (key, AP)'s, counted per kMixtureStepM.
+  struct Count {
+    int32_t ap_index;
+    double measured_m;
+    double count;
+  };
+  std::vector<std::vector<Count>> counts(offsets.size());
+  {
+    std::map<std::tuple<size_t, int32_t, long>, double> bag;
+    for (const std::vector<JointRange>& epoch : epochs) {
+      for (const JointRange& range : epoch) {
+        bag[{range.key, range.ap_index, std::lround(range.measured_m / kMixtureStepM)}] += 1.0;
+      }
+    }
+    for (const auto& [where, count] : bag) {
+      const auto& [key, ap_index, step] = where;
+      counts[key].push_back({ap_index, static_cast<double>(step) * kMixtureStepM, count});
+    }
+  }
+  OneSidedModelParams constant_spread = one_sided_->params();
+  constant_spread.sigma_slope = 0.0;
+  constant_spread.beta_per_m = 0.0;
+  // The negative log-likelihood at a place (`bin_of` gives its distance bin from an AP), each
+  // moved key at the median of its ranges minus their mean (`fit`: at its best offset, searched
+  // from there, kept in `fitted`).
+  std::vector<double> mean_by_bin_m(distance_bins_);
+  for (size_t bin = 0; bin < distance_bins_; ++bin) {
+    mean_by_bin_m[bin] = OneSidedMean(constant_spread, static_cast<double>(bin) * kDistanceBinM);
+  }
+  std::vector<double> fitted(offsets);
+  std::vector<uint32_t> bins;
+  std::vector<double> residuals_m;
+  auto at_place = [&](const auto& bin_of, bool fit) {
+    double total = 0.0;
+    for (size_t j = 0; j < offsets.size(); ++j) {
+      const std::vector<Count>& own = counts[j];
+      bins.resize(own.size());
+      residuals_m.resize(own.size());
+      for (size_t i = 0; i < own.size(); ++i) {
+        bins[i] = bin_of(own[i].ap_index);
+        const double mean_m =
+            bins[i] < distance_bins_
+                ? mean_by_bin_m[bins[i]]
+                : OneSidedMean(constant_spread, static_cast<double>(bins[i]) * kDistanceBinM);
+        residuals_m[i] = own[i].measured_m - mean_m;
+      }
+      auto nll = [&](double offset_m) {
+        double sum = 0.0;
+        for (size_t i = 0; i < own.size(); ++i) {
+          sum += own[i].count * FitNll(own[i].measured_m - offset_m, bins[i]);
+        }
+        return sum;
+      };
+      double offset_m = offsets[j];
+      if (moved[j] && !own.empty()) {
+        // The median over the bag's entries, not its ranges: only a start for the search.
+        auto middle = residuals_m.begin() + static_cast<std::ptrdiff_t>(residuals_m.size() / 2);
+        std::nth_element(residuals_m.begin(), middle, residuals_m.end());
+        offset_m = fit ? CoarseToFineScan(nll, *middle, kStillReachM) : *middle;
+        fitted[j] = offset_m;
+      }
+      total += nll(offset_m);
+    }
+    return total;
+  };
+  auto lattice_place = [&](size_t p) {
+    return [this, p](int32_t ap_index) { return lattice_bins_[static_cast<size_t>(ap_index)][p]; };
+  };
+  auto free_place = [&](const Eigen::Vector3d& place_m) {
+    return [this, place_m](int32_t ap_index) {
+      const double distance_m = (place_m - ap_positions_m_[static_cast<size_t>(ap_index)]).norm();
+      return static_cast<uint32_t>(std::lround(distance_m / kDistanceBinM));
+    };
+  };
+  // The lattice's places ranked at their median offsets; the best few fitted, and a finer grid
+  // round the best of them, since the lattice's spacing would put the offsets off by up to its
+  // half-diagonal.
+  std::vector<std::pair<double, size_t>> ranked;
+  for (size_t p = 0; p < lattice_m_.size(); ++p) {
+    ranked.emplace_back(at_place(lattice_place(p), false), p);
+  }
+  const size_t fitted_places = std::min(ranked.size(), kStillFittedPlaces);
+  std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(fitted_places),
+                    ranked.end());
+  double best_nll = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d best_place_m = Eigen::Vector3d::Zero();
+  auto try_place = [&](const Eigen::Vector3d& place_m) {
+    if (const double total = at_place(free_place(place_m), true); total < best_nll) {
+      best_nll = total;
+      best_place_m = place_m;
+    }
+  };
+  for (size_t r = 0; r < fitted_places; ++r) try_place(lattice_m_[ranked[r].second]);
+  const Eigen::Vector3d lattice_best_m = best_place_m;
+  const double half_m = 0.5 * lattice_spacing_m_;
+  for (double dx_m = -half_m; dx_m <= half_m; dx_m += kStillFineM) {
+    for (double dy_m = -half_m; dy_m <= half_m; dy_m += kStillFineM) {
+      if (dx_m != 0.0 || dy_m != 0.0) try_place(lattice_best_m + Eigen::Vector3d(dx_m, dy_m, 0.0));
+    }
+  }
+  at_place(free_place(best_place_m), true);
+  return fitted;
+}
+
+double SelfCalibrator::WalkNll(const std::vector<std::vector<JointRange>>& epochs,
+                               const std::vector<double>& offsets) const {
+  const size_t places = lattice_m_.size();
+  std::vector<uint32_t> every_place(places);
+  std::iota(every_place.begin(), every_place.end(), 0u);
+  std::vector<double> belief(places, 1.0 / static_cast<double>(places)), predicted(places);
+  const double move = std::min(1.0, kWalkerStepM / lattice_spacing_m_);
+  double nll = 0.0;
+  for (const std::vector<JointRange>& epoch : epochs) {
+    for (size_t p = 0; p < places; ++p) predicted[p] = (1.0 - move) * belief[p];
+    for (size_t q = 0; q < places; ++q) {
+      const std::vector<uint32_t>& next = lattice_neighbours_[q];
+      if (next.empty()) {
+        predicted[q] += move * belief[q];
+        continue;
+      }
+      const double share = move * belief[q] / static_cast<double>(next.size());
+      for (uint32_t p : next) predicted[p] += share;
+    }
+    for (const JointRange& range : epoch) {
+      MultiplyFit(range.ap_index, range.measured_m - offsets[range.key], every_place, predicted);
+    }
+    const double total = std::accumulate(predicted.begin(), predicted.end(), 0.0);
+    if (!(total > 1e-300)) return std::numeric_limits<double>::infinity();
+    nll -= std::log(total);
+    for (size_t p = 0; p < places; ++p) belief[p] = predicted[p] / total;
+  }
+  return nll;
 }
 
 void SelfCalibrator::NoteChange(const KeyState& state, bool first, bool from_fixes) {

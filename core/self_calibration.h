@@ -20,16 +20,18 @@
 //     maximised by coordinate ascent, all offsets moved together first, since one-sided offsets are
 //     confounded in that direction, the first round as far as the floor's farthest distance from
 //     an AP (as far as the floor mixture can be off), and made again every 20 epochs for
-//     `joint_epochs` epochs after the first floor start, for the keys started in them. A key
-//     first heard later starts from whole epochs too, with the others held. If enough of
-//     the collected ranges came while the filter already had confident fixes (from other keys), the
-//     initial offset is instead the maximum-likelihood one given those fixes, searched within 150 m
-//     of the ranges' median of range minus distance (which a 450 m AP's ranges also point to): the
-//     floor is only for the very start, and only for keys heard from many APs (a few APs the walk
-//     stays near, or far from, would bias it). A new offset is uncertain: its ranges' likelihoods
-//     are widened by its sd (30 m after a floor initialisation, 10 m after one from fixes), which
-//     shrinks as learning's steps get small, so a wrong start cannot drag the filter while the
-//     other keys correct it.
+//     `joint_epochs` epochs after the first floor start, for the keys started in them. Each start
+//     also fits all its epochs to one place (a device standing still, whose epochs that product
+//     over places misreads), and takes those offsets if the epochs are likelier with them under a
+//     walk over the lattice (the still start). A key first heard later starts from whole epochs
+//     too, with the others held. If enough of the collected ranges came while the filter already
+//     had confident fixes (from other keys), the initial offset is instead the maximum-likelihood
+//     one given those fixes, searched within 150 m of the ranges' median of range minus distance
+//     (which a 450 m AP's ranges also point to): the floor is only for the very start, and only
+//     for keys heard from many APs (a few APs the walk stays near, or far from, would bias it). A
+//     new offset is uncertain: its ranges' likelihoods are widened by its sd (30 m after a floor
+//     initialisation, 10 m after one from fixes), which shrinks as learning's steps get small, so
+//     a wrong start cannot drag the filter while the other keys correct it.
 //  2. Learning (EM with the filter's own estimate as the truth): every range that arrives while the
 //     previous fix is confident becomes a (range, estimated distance) sample; every `refit_every`
 //     samples the key's offset moves towards the maximum-likelihood offset of its recent samples
@@ -247,6 +249,12 @@ class SelfCalibrator {
     int32_t ap_index;
     double measured_m;
   };
+  // A range of the joint start: its key (an index into the keys the start fits), AP and value.
+  struct JointRange {
+    size_t key;
+    int32_t ap_index;
+    double measured_m;
+  };
   struct InitialEstimate {
     double offset_m;
     double sd_m;
@@ -304,6 +312,19 @@ class SelfCalibrator {
   // Gives the jointly started keys (bar `starting`, which is being adopted) their joint offsets.
   void TakeJointOffsets(const std::map<OffsetKey, double>& joint, const OffsetKey* starting);
   void BuildFitTable();
+  // -log of the constant-spread density of a corrected range at distance bin `bin`.
+  double FitNll(double corrected_m, uint32_t bin) const;
+  // The still start: the offsets with the device at one place through every one of `epochs`, the
+  // place the one (of the lattice, then of a finer grid round the best) where the `moved` keys'
+  // own best offsets, the others' `offsets`, leave the least negative log-likelihood.
+  std::vector<double> StillOffsets(const std::vector<std::vector<JointRange>>& epochs,
+                                   const std::vector<double>& offsets,
+                                   const std::vector<bool>& moved) const;
+  // -log of the likelihood of `epochs` with `offsets` and the device walking over the lattice
+  // (each epoch it stays, or steps to a neighbouring place with the chance that a walker's step
+  // crosses the spacing), by the forward algorithm from a uniform start.
+  double WalkNll(const std::vector<std::vector<JointRange>>& epochs,
+                 const std::vector<double>& offsets) const;
   // product[q] *= the constant-spread density of a corrected range from `ap_index` at places[q].
   void MultiplyFit(int ap_index, double corrected_m, std::span<const uint32_t> places,
                    std::span<double> product) const;
@@ -323,9 +344,12 @@ class SelfCalibrator {
   uint64_t epochs_ = 0;
   uint64_t first_floor_start_epoch_ = 0;
   std::vector<Eigen::Vector3d> lattice_m_;
-  double farthest_m_ = 0.0;  // from an AP to a place of the lattice
+  double lattice_spacing_m_ = 0.0;
+  std::vector<std::vector<uint32_t>> lattice_neighbours_;  // per place, on its level
+  double farthest_m_ = 0.0;                                // from an AP to a place of the lattice
   size_t distance_bins_ = 0;
   std::vector<float> fit_table_;
+  std::vector<float> fit_nll_;  // -log of fit_table_, floored
   float fit_floor_ = 0.0f;
   std::vector<std::vector<uint32_t>> lattice_bins_;  // per AP, per lattice place
   double now_s_ = 0.0;                               // of the epoch being observed

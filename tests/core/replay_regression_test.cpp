@@ -1,14 +1,21 @@
-// Accuracy regression on a real venue (rtt-walks Laboratory, two-sided FTM): the default engine
-// configuration, with offsets calibrated on one circle (two walks) and evaluated on the other
-// eight, must stay at its measured accuracy with a margin, and beat the robust least-squares
-// baseline as the acceptance in BENCHMARKS.md says. Measured when written: grid median 0.98 m,
-// p90 1.92 m; wls median 1.27 m, p90 2.80 m.
+// Accuracy regressions through the whole pipeline. On a real venue (rtt-walks Laboratory,
+// two-sided FTM), the default engine configuration, with offsets calibrated on one circle (two
+// walks) and evaluated on the other eight, must stay at its measured accuracy with a margin, and
+// beat the robust least-squares baseline as the acceptance in BENCHMARKS.md says. Measured when
+// written: grid median 0.98 m, p90 1.92 m; wls median 1.27 m, p90 2.80 m. And a simulated device
+// standing still at a site without offsets must stay near its place (below).
 #include <gtest/gtest.h>
+
+#include <sstream>
 
 #include "core/calibration.h"
 #include "core/evaluation.h"
 #include "core/import/rtt_walks.h"
+#include "core/replay.h"
 #include "core/replay_session.h"
+#include "core/sim/dense_replay.h"
+#include "core/sim/scenario.h"
+#include "core/sim/sim_world.h"
 
 namespace rttloc::core {
 namespace {
@@ -74,6 +81,37 @@ TEST(ReplayRegressionTest, LaboratoryGridKeepsItsAccuracyAndBeatsTheBaseline) {
   std::printf("grid median %.2f p90 %.2f (%zu fixes); wls median %.2f p90 %.2f (%zu fixes)\n",
               outcome.grid.median, outcome.grid.p90, outcome.grid.count, outcome.wls.median,
               outcome.wls.p90, outcome.wls.count);
+}
+
+// A device that stands still from its first minute at a site without offsets (one-sided, the
+// simulated box store's known point of `rttloc simulate --survey 1 --seed 2`, 120 s): the joint
+// start, each epoch with a place of its own, put the main vendor's 2g4 offset metres low, and the
+// fixes then slid out towards the floor's edge. The still start fits one place to the epochs
+// instead. Measured when written: median 1.44 m over the last minute (35.95 m before).
+TEST(ReplayRegressionTest, AStillDeviceAtASiteWithoutOffsetsStaysNearItsPlace) {
+  constexpr uint64_t kSeed = 2;
+  const SimWorld world(MakeBoxStore(), kSeed);
+  DenseReplayOptions options;
+  options.seed = kSeed;
+  options.walk = 1001;  // as rttloc simulate's survey
+  options.stops = KnownPointStops(world.scenario(), 1, kSeed, 120.0);
+  std::ostringstream text;
+  ASSERT_TRUE(WriteDenseReplay(world, options, text).has_value());
+  auto replay = ParseReplay(text.str(), "stay.replay.jsonl");
+  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
+  Site site = world.scenario().site;
+  site.offsets.clear();
+  auto session = ReplaySession::Create(site, *replay, PipelineOptions{}, LocatorOptions{});
+  ASSERT_TRUE(session.has_value()) << session.error().ToString();
+  (*session)->RunToEnd();
+  std::vector<double> last_minute;
+  for (const ScoredFix& fix : (*session)->fixes()) {
+    if (fix.truth && fix.fix.t_s >= 60.0) last_minute.push_back(fix.error_m);
+  }
+  ASSERT_GT(last_minute.size(), 200u);
+  const double median_m = Median(last_minute);
+  std::printf("still device: median %.2f m over the last minute\n", median_m);
+  EXPECT_LT(median_m, 5.0);
 }
 
 }  // namespace
