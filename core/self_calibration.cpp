@@ -157,16 +157,6 @@ SelfCalibrator::SelfCalibrator(const Site& site, const GridMap& map,
     }
     farthest_m_ = farthest_m;
     distance_bins_ = static_cast<size_t>(std::lround(farthest_m / kDistanceBinM)) + 1;
-    lattice_neighbours_.resize(lattice_m_.size());
-    for (size_t p = 0; p < lattice_m_.size(); ++p) {
-      for (size_t q = 0; q < lattice_m_.size(); ++q) {
-        const Eigen::Vector3d apart_m = lattice_m_[q] - lattice_m_[p];
-        if (q != p && std::fabs(apart_m.z()) < 1e-6 &&
-            apart_m.head<2>().norm() <= kNeighbourSpacings * lattice_spacing_m_) {
-          lattice_neighbours_[p].push_back(static_cast<uint32_t>(q));
-        }
-      }
-    }
     for (const Eigen::Vector3d& ap : ap_positions_m_) {
       std::vector<uint32_t>& bins = lattice_bins_.emplace_back();
       for (const Eigen::Vector3d& place : lattice_m_) {
@@ -434,6 +424,7 @@ void SelfCalibrator::MultiplyFit(int ap_index, double corrected_m, std::span<con
 std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starting,
                                                          double starting_m, bool hold_others) {
   if (fit_table_.empty()) BuildFitTable();
+  if (lattice_neighbours_.empty()) FindLatticeNeighbours();
   // The keys with enough recent ranges: moved (starting, still collecting, or started jointly)
   // or held at their offsets.
   std::map<OffsetKey, std::deque<Sample>> heard;
@@ -684,6 +675,19 @@ std::vector<double> SelfCalibrator::StillOffsets(const std::vector<std::vector<J
   }
   at_place(free_place(best_place_m), true);
   return fitted;
+}
+
+void SelfCalibrator::FindLatticeNeighbours() {
+  lattice_neighbours_.resize(lattice_m_.size());
+  for (size_t p = 0; p < lattice_m_.size(); ++p) {
+    for (size_t q = 0; q < lattice_m_.size(); ++q) {
+      const Eigen::Vector3d apart_m = lattice_m_[q] - lattice_m_[p];
+      if (q != p && std::fabs(apart_m.z()) < 1e-6 &&
+          apart_m.head<2>().norm() <= kNeighbourSpacings * lattice_spacing_m_) {
+        lattice_neighbours_[p].push_back(static_cast<uint32_t>(q));
+      }
+    }
+  }
 }
 
 double SelfCalibrator::WalkNll(const std::vector<std::vector<JointRange>>& epochs,

@@ -320,6 +320,9 @@ class SelfCalibrator {
   std::vector<double> StillOffsets(const std::vector<std::vector<JointRange>>& epochs,
                                    const std::vector<double>& offsets,
                                    const std::vector<bool>& moved) const;
+  // Each lattice place's neighbours on its level (within kNeighbourSpacings of the spacing), for
+  // WalkNll; made at the first joint start, since only those need them.
+  void FindLatticeNeighbours();
   // -log of the likelihood of `epochs` with `offsets` and the device walking over the lattice
   // (each epoch it stays, or steps to a neighbouring place with the chance that a walker's step
   // crosses the spacing), by the forward algorithm from a uniform start.
