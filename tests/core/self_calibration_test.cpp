@@ -185,7 +185,7 @@ TEST_F(SelfCalibrationTest, AVeryLargeFloorStartsNearTheTruthAtOnce) {
       int e = 0;
       while (!calibrator.Offset(kMain) && e < 40) FeedCorner(calibrator, e++, 2612.0);
       ASSERT_TRUE(calibrator.Offset(kMain).has_value()) << side_m << " m, seed " << seed;
-      // Measured within 2.1 m at the first start before the still start, and with it within 1.5 m
+      // Measured within 2.1 m at the first start before the still start, and with it 1.51 m at most
       // but on the 220 m floor's seed 2 (0.3 m before, 4.0 m now): a device that jumps about a
       // 12 x 8 m corner each epoch is nearer to standing at one place there than to walking.
       EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 4.5)
