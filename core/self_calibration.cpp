@@ -67,9 +67,9 @@ constexpr double kJointMostPlaces = 2000.0;
 constexpr double kStillReachM = 8.0;
 constexpr double kStillFineM = 1.0;
 constexpr size_t kStillFittedPlaces = 8;
-// How far a walker goes in an epoch (1.4 m/s, 4 epochs a second), for the walk that judges the
-// still start; and how near (in lattice spacings) the lattice's neighbours of a place are.
-constexpr double kWalkerStepM = 0.35;
+// How fast a walker goes, for the walk that judges the still start; and how near (in lattice
+// spacings) the lattice's neighbours of a place are.
+constexpr double kWalkerSpeedMps = 1.4;
 constexpr double kNeighbourSpacings = 1.5;
 
 // The least of f within `reach_m` of `centre_m`: a scan in kJointScanSteps steps (of 2 m at the
@@ -355,12 +355,16 @@ void SelfCalibrator::RecordEpoch(const std::vector<ObservedRange>& ranges) {
     std::vector<float>().swap(fit_nll_);
   }
   std::vector<EpochRange>& epoch = recent_epochs_.emplace_back();
+  recent_epoch_times_s_.push_back(now_s_);
   for (const ObservedRange& range : ranges) {
     if (range.key.mode == RangingMode::kOneSided) {
       epoch.push_back({range.key, static_cast<int32_t>(range.ap_index), range.measured_m});
     }
   }
-  while (recent_epochs_.size() > options_.joint_epochs) recent_epochs_.pop_front();
+  while (recent_epochs_.size() > options_.joint_epochs) {
+    recent_epochs_.pop_front();
+    recent_epoch_times_s_.pop_front();
+  }
 }
 
 void SelfCalibrator::RepeatJointStart() {
@@ -451,14 +455,17 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
                                   : FloorMixtureEstimate(RangingMode::kOneSided, ranges));
   }
   std::vector<std::vector<JointRange>> epochs;
-  for (const std::vector<EpochRange>& epoch : recent_epochs_) {
+  std::vector<double> times_s;
+  for (size_t e = 0; e < recent_epochs_.size(); ++e) {
     std::vector<JointRange> kept;
-    for (const EpochRange& range : epoch) {
+    for (const EpochRange& range : recent_epochs_[e]) {
       if (auto it = index.find(range.key); it != index.end()) {
         kept.push_back({it->second, range.ap_index, range.measured_m});
       }
     }
-    if (!kept.empty()) epochs.push_back(std::move(kept));
+    if (kept.empty()) continue;
+    epochs.push_back(std::move(kept));
+    times_s.push_back(recent_epoch_times_s_[e]);
   }
   const size_t places = lattice_m_.size();
   std::vector<uint32_t> every_place(places);
@@ -547,7 +554,7 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
   // place are the other candidate, and the one under which the epochs are likelier with the
   // device walking is taken.
   if (std::vector<double> still = StillOffsets(epochs, offsets, moved);
-      still != offsets && WalkNll(epochs, still) < WalkNll(epochs, offsets)) {
+      still != offsets && WalkNll(epochs, times_s, still) < WalkNll(epochs, times_s, offsets)) {
     offsets = std::move(still);
   }
   std::map<OffsetKey, double> joint;
@@ -691,14 +698,16 @@ void SelfCalibrator::FindLatticeNeighbours() {
 }
 
 double SelfCalibrator::WalkNll(const std::vector<std::vector<JointRange>>& epochs,
+                               const std::vector<double>& times_s,
                                const std::vector<double>& offsets) const {
   const size_t places = lattice_m_.size();
   std::vector<uint32_t> every_place(places);
   std::iota(every_place.begin(), every_place.end(), 0u);
   std::vector<double> belief(places, 1.0 / static_cast<double>(places)), predicted(places);
-  const double move = std::min(1.0, kWalkerStepM / lattice_spacing_m_);
   double nll = 0.0;
-  for (const std::vector<JointRange>& epoch : epochs) {
+  for (size_t e = 0; e < epochs.size(); ++e) {
+    const double gap_s = e == 0 ? 0.0 : std::max(0.0, times_s[e] - times_s[e - 1]);
+    const double move = std::min(1.0, kWalkerSpeedMps * gap_s / lattice_spacing_m_);
     for (size_t p = 0; p < places; ++p) predicted[p] = (1.0 - move) * belief[p];
     for (size_t q = 0; q < places; ++q) {
       const std::vector<uint32_t>& next = lattice_neighbours_[q];
@@ -709,7 +718,7 @@ double SelfCalibrator::WalkNll(const std::vector<std::vector<JointRange>>& epoch
       const double share = move * belief[q] / static_cast<double>(next.size());
       for (uint32_t p : next) predicted[p] += share;
     }
-    for (const JointRange& range : epoch) {
+    for (const JointRange& range : epochs[e]) {
       MultiplyFit(range.ap_index, range.measured_m - offsets[range.key], every_place, predicted);
     }
     const double total = std::accumulate(predicted.begin(), predicted.end(), 0.0);

@@ -323,11 +323,12 @@ class SelfCalibrator {
   // Each lattice place's neighbours on its level (within kNeighbourSpacings of the spacing), for
   // WalkNll; made at the first joint start, since only those need them.
   void FindLatticeNeighbours();
-  // -log of the likelihood of `epochs` with `offsets` and the device walking over the lattice
-  // (each epoch it stays, or steps to a neighbouring place with the chance that a walker's step
-  // crosses the spacing), by the forward algorithm from a uniform start.
+  // -log of the likelihood of `epochs` (made at `times_s`) with `offsets` and the device walking
+  // over the lattice (between epochs it stays, or steps to a neighbouring place with the chance
+  // that a walker crosses the spacing in the time between them), by the forward algorithm from a
+  // uniform start.
   double WalkNll(const std::vector<std::vector<JointRange>>& epochs,
-                 const std::vector<double>& offsets) const;
+                 const std::vector<double>& times_s, const std::vector<double>& offsets) const;
   // product[q] *= the constant-spread density of a corrected range from `ap_index` at places[q].
   void MultiplyFit(int ap_index, double corrected_m, std::span<const uint32_t> places,
                    std::span<double> product) const;
@@ -340,10 +341,11 @@ class SelfCalibrator {
   std::map<OffsetKey, KeyState> keys_;
   std::map<std::pair<int, RangingMode>, std::vector<float>> mixtures_;
   std::vector<StaleOffset> stale_offsets_;
-  // The joint floor start's: the recent epochs' one-sided ranges, the epochs observed and the one
-  // of the first floor start (0: none yet), the free floor's lattice, and the one-sided density
-  // of constant spread: [corrected range step][distance bin], and off that table.
+  // The joint floor start's: the recent epochs' one-sided ranges and times, the epochs observed and
+  // the one of the first floor start (0: none yet), the free floor's lattice, and the one-sided
+  // density of constant spread: [corrected range step][distance bin], and off that table.
   std::deque<std::vector<EpochRange>> recent_epochs_;
+  std::deque<double> recent_epoch_times_s_;
   uint64_t epochs_ = 0;
   uint64_t first_floor_start_epoch_ = 0;
   std::vector<Eigen::Vector3d> lattice_m_;
