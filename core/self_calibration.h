@@ -68,9 +68,13 @@ struct SelfCalibrationOptions {
   // unless it has collected `floor_init_patience` times its initial samples with none.
   size_t floor_init_min_aps = 5;
   size_t floor_init_patience = 4;
-  double mismatch_m = 300.0;        // an initial offset this far from the prior is a gross mismatch
-  double max_fix_accuracy_m = 5.0;  // learn only from fixes at least this confident
-  double max_fix_age_s = 1.0;
+  double mismatch_m = 300.0;  // an initial offset this far from the prior is a gross mismatch
+  // Learn only from fixes at least this confident (68% radius), and at most this old. 5 m and 1 s
+  // left a NIC ranging once a second, or slower, learning nothing from fixes at a site without
+  // offsets: its fixes' radius stays wider, and its last fix is a second old or more (BENCHMARKS,
+  // "A NIC that ranges slowly").
+  double max_fix_accuracy_m = 8.0;
+  double max_fix_age_s = 2.0;
   size_t refit_every = 20;  // new samples between refits
   // Samples kept per key. The error of a fix-based sample depends on where the device is, so a
   // window that covers more of the walk averages more of it out: 3000 samples (two and a half
@@ -94,8 +98,8 @@ enum class OffsetSource { kSite, kPrior, kInitialised, kLearned, kRestored };
 std::string_view OffsetSourceName(OffsetSource source);  // "site", "prior", ...
 Result<OffsetSource> ParseOffsetSource(std::string_view name);
 
-// Past this many places an offset's place doubt (MaxFixAccuracyMeters / 10: 0.5 m by default) is no
-// more than its least doubt.
+// Past this many places an offset's place doubt (MaxFixAccuracyMeters / 10: 0.8 m by default) is
+// near its least doubt (0.5 m).
 inline constexpr size_t kMostOffsetPlaces = 100;
 
 struct LearnedOffset {
@@ -167,7 +171,7 @@ class SelfCalibrator {
     // confident enough to learn from may be `max_fix_accuracy_m` off, and at one place that error
     // goes into the offset whole (a device standing still at a site without offsets), so this is
     // max_fix_accuracy_m / sqrt(places). 0 for the site's offsets, for keys not learned from fixes
-    // and for two-sided keys, whose fixes are a metre or so off, not the gate's 5 m.
+    // and for two-sided keys, whose fixes are a metre or so off, not the gate's 8 m.
     double place_doubt_m = 0.0;
   };
   // The offset to subtract now and its uncertainty: the site's, or a learned one once initialised;

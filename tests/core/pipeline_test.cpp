@@ -214,7 +214,7 @@ TEST(PipelineTest, ADeviceStandingStillGetsTheRadiusOfTheStillModel) {
 
 // Standing still at a site without offsets, the offsets are learned from fixes at one place,
 // whose error they take in whole: the radius is then no smaller than a fix good enough to learn
-// from may be off (5 m), though the filter's own is smaller, and learning goes on.
+// from may be off (8 m), though the filter's own is smaller, and learning goes on.
 TEST(PipelineTest, OffsetsLearnedStandingStillBoundTheRadius) {
   Site site = SquareSite();
   const PipelineOptions options;

@@ -430,12 +430,28 @@ TEST_F(SelfCalibrationTest, OutliersAndUnconfidentFixesDoNotMoveIt) {
     const Eigen::Vector2d device = AnywhereOnTheFloor();
     std::vector<ObservedRange> ranges;
     for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, device, 2700.0)});
-    calibrator.Observe(100.0 + 0.25 * e, ranges, PriorFix{100.0 + 0.25 * e, device, 1.2, 9.0});
+    calibrator.Observe(
+        100.0 + 0.25 * e, ranges,
+        PriorFix{100.0 + 0.25 * e, device, 1.2, SelfCalibrationOptions{}.max_fix_accuracy_m + 1.0});
   }
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, before);
 }
 
-// A fix good enough to learn from may still be 5 m off, and a device that stands still puts that
+// A NIC that ranges once every 1.25 s: the fix before each epoch is that old, and still the one to
+// learn from (a gate of 1 s learned nothing from such a NIC's fixes).
+TEST_F(SelfCalibrationTest, ASlowNicLearnsFromItsLastFix) {
+  SelfCalibrator calibrator(site_, map_, SelfCalibrationOptions{}, one_sided_, two_sided_);
+  calibrator.Restore({Walked(kMain, 2604.0, 100, 1.0)});
+  const Eigen::Vector2d device(22.0, 17.0);
+  for (int e = 1; e <= 300; ++e) {
+    std::vector<ObservedRange> ranges;
+    for (int ap = 0; ap < 8; ++ap) ranges.push_back({kMain, ap, Range(ap, device, 2612.0)});
+    calibrator.Observe(1.25 * e, ranges, PriorFix{1.25 * (e - 1), device, 1.2, 1.0});
+  }
+  EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
+}
+
+// A fix good enough to learn from may still be 8 m off, and a device that stands still puts that
 // error into every offset it learns: such an offset is no surer than the fix, and one learned at
 // many places (24 cells of 10 m here) is surer by their square root.
 TEST_F(SelfCalibrationTest, AnOffsetLearnedAtFewPlacesIsNoSurerThanItsFixes) {
@@ -455,7 +471,7 @@ TEST_F(SelfCalibrationTest, AnOffsetLearnedAtFewPlacesIsNoSurerThanItsFixes) {
   EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m / std::sqrt(24.0),
               1e-12);
 
-  // Two-sided fixes are a metre or so off, not the gate's 5 m.
+  // Two-sided fixes are a metre or so off, not the gate's 8 m.
   const OffsetKey two{*ParseOui("a0:00:00"), SubBand::k5gLow, RangingMode::kTwoSided};
   for (int e = 0; e < 100; ++e) {
     calibrator.Observe(25.0 + 0.25 * e,
@@ -476,7 +492,7 @@ TEST_F(SelfCalibrationTest, ARestoredOffsetKeepsItsPlacesWhileItsSamplesCount) {
   const Eigen::Vector2d still(22.0, 13.0);
   FeedMainStill(calibrator, 0, 25, still, 2612.0);  // 200 samples: half the window
   EXPECT_EQ(calibrator.Offsets()[0].places, 25u);
-  EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m, 1.0, 1e-12);
+  EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m / 5.0, 1e-12);
   FeedMainStill(calibrator, 25, 50, still, 2612.0);  // the window: new samples, one place
   EXPECT_EQ(calibrator.Offsets()[0].places, 1u);
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m);
