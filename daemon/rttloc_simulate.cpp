@@ -30,6 +30,7 @@ struct SimulateOptions {
   std::string mode = "one_sided";
   int bw_mhz = 20;
   int burst_size = 2;
+  double range_period_s = 0.25;
   bool stats = false;
   int survey_points = 0;  // 0: no known-point survey
   bool ap_to_ap = false;
@@ -115,6 +116,7 @@ int RunSimulate(const SimulateOptions& options) {
   replay_options.seconds = options.seconds;
   replay_options.mode = *mode;
   replay_options.burst_size = options.burst_size;
+  replay_options.range_period_s = options.range_period_s;
   replay_options.site_file = site_name;
   for (int walk = 1; walk <= options.walks; ++walk) {
     replay_options.walk = walk;
@@ -156,6 +158,10 @@ void RegisterSimulate(CLI::App& app) {
   command->add_option("--bw-mhz", options->bw_mhz, "5 GHz AP bandwidth: 20, 40 or 80")
       ->capture_default_str();
   command->add_option("--burst-size", options->burst_size, "attempts per burst (1..31)")
+      ->capture_default_str();
+  command
+      ->add_option("--range-period", options->range_period_s,
+                   "seconds between ranging rounds (a NIC that ranges more slowly: 1)")
       ->capture_default_str();
   command
       ->add_option("--survey", options->survey_points,

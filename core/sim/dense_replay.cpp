@@ -23,8 +23,8 @@ Result<DenseReplayStats> WriteDenseReplay(const SimWorld& world, const DenseRepl
   if (options.burst_size < 1 || options.burst_size > 31) {
     return MakeError(ErrorCode::kInvalidArgument, "burst size: want 1..31");
   }
-  if (!(options.range_period_s >= 0.01)) {
-    return MakeError(ErrorCode::kInvalidArgument, "range period: want at least 0.01 s");
+  if (!(options.range_period_s >= 0.01 && options.range_period_s <= 60.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "range period: want 0.01 to 60 s");
   }
   const Scenario& scenario = world.scenario();
   const uint64_t walk_seed = MixSeed(options.seed, static_cast<uint64_t>(options.walk));

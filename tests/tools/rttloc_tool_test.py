@@ -47,6 +47,18 @@ with tempfile.TemporaryDirectory() as work:
           set(report["update_ms"]) >= {"median", "p99"}, "evaluate --json has the DESIGN keys")
     check(100 <= report["fixes"] <= 121, f"one fix per 0.25 s epoch ({report['fixes']})")
     check(0 < report["error_m"]["median"] < 10, f"grid median {report['error_m']['median']:.2f} m")
+
+    slow = os.path.join(work, "slow")
+    run("simulate", "--scenario", "boxstore", "--out", slow, "--seconds", "30", "--seed", "3",
+        "--range-period", "1.25")
+    slow_replay = os.path.join(slow, "boxstore-1.replay.jsonl")
+    round_times = [json.loads(line)["t"] for line in open(slow_replay) if '"type":"range"' in line]
+    check(len(round_times) == 24 and
+          all(abs(b - a - 1.25) < 1e-9 for a, b in zip(round_times, round_times[1:])),
+          f"simulate --range-period 1.25 ranges every 1.25 s ({len(round_times)} rounds in 30 s)")
+    expect_error(["simulate", "--scenario", "boxstore", "--out", slow, "--range-period", "0"],
+                 ["range period", "0.01 to 60 s"], "simulate --range-period 0 is refused")
+
     wls = json.loads(run("evaluate", "--site", site, "--replay", replay, "--json",
                          "--method", "wls").stdout)
     check(wls["fixes"] > 0 and wls["method"] == "wls", "evaluate --method wls runs")
