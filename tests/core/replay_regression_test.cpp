@@ -2,8 +2,9 @@
 // two-sided FTM), the default engine configuration, with offsets calibrated on one circle (two
 // walks) and evaluated on the other eight, must stay at its measured accuracy with a margin, and
 // beat the robust least-squares baseline as the acceptance in BENCHMARKS.md says. Measured when
-// written: grid median 0.98 m, p90 1.92 m; wls median 1.27 m, p90 2.80 m. And a simulated device
-// standing still at a site without offsets must stay near its place (below).
+// written: grid median 0.98 m, p90 1.92 m; wls median 1.27 m, p90 2.80 m. And at a site without
+// offsets a simulated device standing still must stay near its place, and one that ranges slowly
+// must learn from its fixes (below).
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -112,6 +113,44 @@ TEST(ReplayRegressionTest, AStillDeviceAtASiteWithoutOffsetsStaysNearItsPlace) {
   const double median_m = Median(last_minute);
   std::printf("still device: median %.2f m over the last minute\n", median_m);
   EXPECT_LT(median_m, 5.0);
+}
+
+// A NIC that ranges every 1.25 s (one-sided, the simulated box store's seed 1, a 300 s walk) at a
+// site without offsets. While fixes were learned from only when at most 1 s old (and within 5 m),
+// none was, and the main vendor's offsets stayed as the floor start left them. Measured when
+// written: median 4.78 m, every main key learned from fixes; 6.29 m and none before; 4.29 m with
+// the site's offsets.
+TEST(ReplayRegressionTest, ASlowNicAtASiteWithoutOffsetsLearnsFromItsFixes) {
+  constexpr uint64_t kSeed = 1;
+  const SimWorld world(MakeBoxStore(), kSeed);
+  DenseReplayOptions options;
+  options.seed = kSeed;
+  options.range_period_s = 1.25;
+  std::ostringstream text;
+  ASSERT_TRUE(WriteDenseReplay(world, options, text).has_value());
+  auto replay = ParseReplay(text.str(), "slow.replay.jsonl");
+  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
+  Site site = world.scenario().site;
+  site.offsets.clear();
+  auto session = ReplaySession::Create(site, *replay, PipelineOptions{}, LocatorOptions{});
+  ASSERT_TRUE(session.has_value()) << session.error().ToString();
+  (*session)->RunToEnd();
+  const std::vector<double> errors = (*session)->Errors();
+  ASSERT_GT(errors.size(), 200u);
+  size_t main_keys = 0, learned = 0;
+  for (const LearnedOffset& offset : (*session)->pipeline().Offsets()) {
+    if (offset.key.oui.ToString() != "a0:b1:c2" || offset.key.mode != RangingMode::kOneSided) {
+      continue;
+    }
+    ++main_keys;
+    if (offset.source == OffsetSource::kLearned) ++learned;
+  }
+  const double median_m = Median(errors);
+  std::printf("slow NIC: median %.2f m; %zu of %zu main keys learned from fixes\n", median_m,
+              learned, main_keys);
+  EXPECT_GE(main_keys, 3u);
+  EXPECT_EQ(learned, main_keys);
+  EXPECT_LT(median_m, 5.5);
 }
 
 }  // namespace
