@@ -788,12 +788,26 @@ size_t SelfCalibrator::RestoredWeight(const KeyState& state) const {
   return std::min(state.restored_samples, options_.window - std::min(options_.window, fresh));
 }
 
-void SelfCalibrator::NotePlace(KeyState& state, int32_t cell) const {
-  CellNll& place = state.cells[static_cast<size_t>(cell)];
-  if (!place.learned_at && state.places < kMostOffsetPlaces) {
-    place.learned_at = true;
-    ++state.places;
+double SelfCalibrator::CellCap(const KeyState& state) {
+  size_t occupied = 0;
+  for (const CellNll& cell : state.cells) occupied += cell.samples > 0 ? 1 : 0;
+  return static_cast<double>(state.samples.size()) /
+         static_cast<double>(std::max<size_t>(1, occupied));
+}
+
+void SelfCalibrator::CountPlaces(KeyState& state) const {
+  // Each cell's fixes share one error, and Refit weighs a cell as its samples up to CellCap: with
+  // weights w_i those errors average to one of sd / sqrt(n), n = (sum w_i)^2 / sum w_i^2. A device
+  // that stood at one place, but for a few early fixes in the cells round it, is so one place.
+  const double cap = CellCap(state);
+  double sum = 0.0, sum_of_squares = 0.0;
+  for (const CellNll& cell : state.cells) {
+    const double weight = std::min(static_cast<double>(cell.samples), cap);
+    sum += weight;
+    sum_of_squares += weight * weight;
   }
+  const double effective = sum_of_squares > 0.0 ? sum * sum / sum_of_squares : 0.0;
+  state.places = std::min(kMostOffsetPlaces, static_cast<size_t>(std::lround(effective)));
   // A restored offset's places count while its samples do (the cells may be the same ones).
   state.learned.places =
       RestoredWeight(state) > 0 ? std::max(state.restored_places, state.places) : state.places;
@@ -885,10 +899,7 @@ void SelfCalibrator::Refit(KeyState& state) {
                static_cast<size_t>(std::floor((current + reach - state.nll_low_m) / kNllStepM)));
   // A cell weighs as its samples up to the window's mean per cell: a place where the device
   // stood for minutes counts as one place, not as the walk that follows it.
-  size_t occupied = 0;
-  for (const CellNll& cell : state.cells) occupied += cell.samples > 0 ? 1 : 0;
-  const double per_cell = static_cast<double>(state.samples.size()) /
-                          static_cast<double>(std::max<size_t>(1, occupied));
+  const double per_cell = CellCap(state);
   std::vector<double> nll(last + 1, 0.0);
   for (const CellNll& cell : state.cells) {
     if (cell.samples == 0) continue;
@@ -974,7 +985,6 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
     const Sample sample{range.measured_m, static_cast<float>(distance_m),
                         static_cast<int32_t>(range.ap_index), CellOf(state, prior->position_m)};
     state.samples.push_back(sample);
-    NotePlace(state, sample.cell);
     CountInCell(state, sample, 1);
     AddToNll(state, sample, 1.0);
     while (state.samples.size() > options_.window) {
@@ -982,6 +992,7 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       CountInCell(state, state.samples.front(), -1);
       state.samples.pop_front();
     }
+    CountPlaces(state);
     if (++state.since_refit >= options_.refit_every) Refit(state);
   }
   RepeatJointStart();

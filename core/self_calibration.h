@@ -215,7 +215,6 @@ class SelfCalibrator {
   struct CellNll {
     size_t samples = 0;
     std::vector<double> nll;
-    bool learned_at = false;  // a learning sample came from it (it counts as a place)
   };
   struct KeyState {
     LearnedOffset learned;
@@ -242,8 +241,8 @@ class SelfCalibrator {
     bool from_site = false;  // the site gave it (it may have been refined since)
     std::deque<Sample> first_ranges;
     bool joint = false;  // started from the floor while joint starts are made: takes them
-    // How many cells its learning samples came from (up to kMostOffsetPlaces), and a restored
-    // offset's count of them.
+    // How many places (10 m cells) its window's samples average over, up to kMostOffsetPlaces
+    // (CountPlaces), and a restored offset's count of them.
     size_t places = 0;
     size_t restored_places = 0;
   };
@@ -297,8 +296,11 @@ class SelfCalibrator {
   double RefitReachM() const;
   // How many of a restored offset's samples a window that never stopped would still hold.
   size_t RestoredWeight(const KeyState& state) const;
-  // Notes the cell of a learning sample as a place, and counts the key's places (learned.places).
-  void NotePlace(KeyState& state, int32_t cell) const;
+  // The window's mean of samples per occupied cell: the most a cell weighs in a refit.
+  static double CellCap(const KeyState& state);
+  // The effective number of places (cells) of the window's samples, into state.places and the
+  // offset's.
+  void CountPlaces(KeyState& state) const;
   double PlaceDoubt(const KeyState& state) const;
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);

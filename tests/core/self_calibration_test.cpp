@@ -366,7 +366,7 @@ TEST_F(SelfCalibrationTest, ARestoredOffsetLearnedAtOnePlaceGivesWayToAWalk) {
   still.places = 1;
   calibrator.Restore({still});
   Feed(calibrator, 250, 2612.0, /*fixes=*/true);  // 2000 samples from the floor's 24 cells
-  EXPECT_EQ(calibrator.Offsets()[0].places, 24u);
+  EXPECT_NEAR(static_cast<double>(calibrator.Offsets()[0].places), 24.0, 1.0);
   // As 5000 samples it would hold the offset near 2614.9 m.
   EXPECT_NEAR(calibrator.Offset(kMain)->offset_m, 2612.0, 1.0);
 }
@@ -437,6 +437,22 @@ TEST_F(SelfCalibrationTest, OutliersAndUnconfidentFixesDoNotMoveIt) {
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->offset_m, before);
 }
 
+// Places are counted as the samples weigh: a device that stands still but for its first three
+// fixes, a cell away, is at one place (the two cells it touched gave a radius of 8 / sqrt(2) m
+// where its offsets could be 8 m off).
+TEST_F(SelfCalibrationTest, AFewFixesElsewhereDoNotMakeAStillDeviceAWalker) {
+  const SelfCalibrationOptions options;
+  SelfCalibrator calibrator(site_, map_, options, one_sided_, two_sided_);
+  calibrator.Restore({{kMain, 2612.0, 0, OffsetSource::kLearned, false, 5.0}});
+  FeedMainStill(calibrator, 0, 3, Eigen::Vector2d(32.0, 13.0), 2612.0);
+  FeedMainStill(calibrator, 3, 100, Eigen::Vector2d(22.0, 13.0), 2612.0);
+  EXPECT_EQ(calibrator.Offsets()[0].places, 1u);
+  EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m);
+  // Half the samples at each: two places.
+  FeedMainStill(calibrator, 103, 97, Eigen::Vector2d(32.0, 13.0), 2612.0);
+  EXPECT_EQ(calibrator.Offsets()[0].places, 2u);
+}
+
 // A NIC that ranges once every 1.25 s: the fix before each epoch is that old, and still the one to
 // learn from (a gate of 1 s learned nothing from such a NIC's fixes).
 TEST_F(SelfCalibrationTest, ASlowNicLearnsFromItsLastFix) {
@@ -466,10 +482,13 @@ TEST_F(SelfCalibrationTest, AnOffsetLearnedAtFewPlacesIsNoSurerThanItsFixes) {
   EXPECT_DOUBLE_EQ(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m);
   EXPECT_LT(calibrator.Offset(kMain)->sd_m, 1.0);  // what the steps say: too sure
 
+  // The walk's 24 cells hold about as many samples each, and the still place weighs as one of
+  // them: about 24 places.
   Feed(calibrator, 400, 2612.0, /*fixes=*/true, 0.0, 100);
-  EXPECT_EQ(calibrator.Offsets()[0].places, 24u);
-  EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m, options.max_fix_accuracy_m / std::sqrt(24.0),
-              1e-12);
+  const size_t places = calibrator.Offsets()[0].places;
+  EXPECT_NEAR(static_cast<double>(places), 24.0, 1.0);
+  EXPECT_NEAR(calibrator.Offset(kMain)->place_doubt_m,
+              options.max_fix_accuracy_m / std::sqrt(static_cast<double>(places)), 1e-12);
 
   // Two-sided fixes are a metre or so off, not the gate's 8 m.
   const OffsetKey two{*ParseOui("a0:00:00"), SubBand::k5gLow, RangingMode::kTwoSided};
