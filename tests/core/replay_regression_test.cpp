@@ -7,6 +7,7 @@
 // must learn from its fixes (below).
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <sstream>
 
 #include "core/calibration.h"
@@ -84,6 +85,31 @@ TEST(ReplayRegressionTest, LaboratoryGridKeepsItsAccuracyAndBeatsTheBaseline) {
               outcome.wls.p90, outcome.wls.count);
 }
 
+// The simulated world's replay with `options`, run to its end at the world's site without its
+// offsets (nullptr, with a test failure, if any step fails).
+std::unique_ptr<ReplaySession> RunWithoutOffsets(const SimWorld& world,
+                                                 const DenseReplayOptions& options) {
+  std::ostringstream text;
+  if (auto written = WriteDenseReplay(world, options, text); !written) {
+    ADD_FAILURE() << written.error().ToString();
+    return nullptr;
+  }
+  auto replay = ParseReplay(text.str(), "sim.replay.jsonl");
+  if (!replay) {
+    ADD_FAILURE() << replay.error().ToString();
+    return nullptr;
+  }
+  Site site = world.scenario().site;
+  site.offsets.clear();
+  auto session = ReplaySession::Create(site, *replay, PipelineOptions{}, LocatorOptions{});
+  if (!session) {
+    ADD_FAILURE() << session.error().ToString();
+    return nullptr;
+  }
+  (*session)->RunToEnd();
+  return std::move(*session);
+}
+
 // A device that stands still from its first minute at a site without offsets (one-sided, the
 // simulated box store's known point of `rttloc simulate --survey 1 --seed 2`, 120 s): the joint
 // start, each epoch with a place of its own, put the main vendor's 2g4 offset metres low, and the
@@ -96,17 +122,10 @@ TEST(ReplayRegressionTest, AStillDeviceAtASiteWithoutOffsetsStaysNearItsPlace) {
   options.seed = kSeed;
   options.walk = 1001;  // as rttloc simulate's survey
   options.stops = KnownPointStops(world.scenario(), 1, kSeed, 120.0);
-  std::ostringstream text;
-  ASSERT_TRUE(WriteDenseReplay(world, options, text).has_value());
-  auto replay = ParseReplay(text.str(), "stay.replay.jsonl");
-  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
-  Site site = world.scenario().site;
-  site.offsets.clear();
-  auto session = ReplaySession::Create(site, *replay, PipelineOptions{}, LocatorOptions{});
-  ASSERT_TRUE(session.has_value()) << session.error().ToString();
-  (*session)->RunToEnd();
+  const std::unique_ptr<ReplaySession> session = RunWithoutOffsets(world, options);
+  ASSERT_NE(session, nullptr);
   std::vector<double> last_minute;
-  for (const ScoredFix& fix : (*session)->fixes()) {
+  for (const ScoredFix& fix : session->fixes()) {
     if (fix.truth && fix.fix.t_s >= 60.0) last_minute.push_back(fix.error_m);
   }
   ASSERT_GT(last_minute.size(), 200u);
@@ -126,19 +145,12 @@ TEST(ReplayRegressionTest, ASlowNicAtASiteWithoutOffsetsLearnsFromItsFixes) {
   DenseReplayOptions options;
   options.seed = kSeed;
   options.range_period_s = 1.25;
-  std::ostringstream text;
-  ASSERT_TRUE(WriteDenseReplay(world, options, text).has_value());
-  auto replay = ParseReplay(text.str(), "slow.replay.jsonl");
-  ASSERT_TRUE(replay.has_value()) << replay.error().ToString();
-  Site site = world.scenario().site;
-  site.offsets.clear();
-  auto session = ReplaySession::Create(site, *replay, PipelineOptions{}, LocatorOptions{});
-  ASSERT_TRUE(session.has_value()) << session.error().ToString();
-  (*session)->RunToEnd();
-  const std::vector<double> errors = (*session)->Errors();
+  const std::unique_ptr<ReplaySession> session = RunWithoutOffsets(world, options);
+  ASSERT_NE(session, nullptr);
+  const std::vector<double> errors = session->Errors();
   ASSERT_GT(errors.size(), 200u);
   size_t main_keys = 0, learned = 0;
-  for (const LearnedOffset& offset : (*session)->pipeline().Offsets()) {
+  for (const LearnedOffset& offset : session->pipeline().Offsets()) {
     if (offset.key.oui.ToString() != "a0:b1:c2" || offset.key.mode != RangingMode::kOneSided) {
       continue;
     }
