@@ -354,17 +354,13 @@ void SelfCalibrator::RecordEpoch(const std::vector<ObservedRange>& ranges) {
     std::vector<float>().swap(fit_table_);
     std::vector<float>().swap(fit_nll_);
   }
-  std::vector<EpochRange>& epoch = recent_epochs_.emplace_back();
-  recent_epoch_times_s_.push_back(now_s_);
+  RecentEpoch& epoch = recent_epochs_.emplace_back(RecentEpoch{now_s_, {}});
   for (const ObservedRange& range : ranges) {
     if (range.key.mode == RangingMode::kOneSided) {
-      epoch.push_back({range.key, static_cast<int32_t>(range.ap_index), range.measured_m});
+      epoch.ranges.push_back({range.key, static_cast<int32_t>(range.ap_index), range.measured_m});
     }
   }
-  while (recent_epochs_.size() > options_.joint_epochs) {
-    recent_epochs_.pop_front();
-    recent_epoch_times_s_.pop_front();
-  }
+  while (recent_epochs_.size() > options_.joint_epochs) recent_epochs_.pop_front();
 }
 
 void SelfCalibrator::RepeatJointStart() {
@@ -432,8 +428,8 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
   // The keys with enough recent ranges: moved (starting, still collecting, or started jointly)
   // or held at their offsets.
   std::map<OffsetKey, std::deque<Sample>> heard;
-  for (const std::vector<EpochRange>& epoch : recent_epochs_) {
-    for (const EpochRange& range : epoch) {
+  for (const RecentEpoch& epoch : recent_epochs_) {
+    for (const EpochRange& range : epoch.ranges) {
       heard[range.key].push_back({range.measured_m, -1.0f, range.ap_index});
     }
   }
@@ -456,16 +452,16 @@ std::map<OffsetKey, double> SelfCalibrator::JointOffsets(const OffsetKey* starti
   }
   std::vector<std::vector<JointRange>> epochs;
   std::vector<double> times_s;
-  for (size_t e = 0; e < recent_epochs_.size(); ++e) {
+  for (const RecentEpoch& epoch : recent_epochs_) {
     std::vector<JointRange> kept;
-    for (const EpochRange& range : recent_epochs_[e]) {
+    for (const EpochRange& range : epoch.ranges) {
       if (auto it = index.find(range.key); it != index.end()) {
         kept.push_back({it->second, range.ap_index, range.measured_m});
       }
     }
     if (kept.empty()) continue;
     epochs.push_back(std::move(kept));
-    times_s.push_back(recent_epoch_times_s_[e]);
+    times_s.push_back(epoch.t_s);
   }
   const size_t places = lattice_m_.size();
   std::vector<uint32_t> every_place(places);

@@ -252,6 +252,10 @@ class SelfCalibrator {
     int32_t ap_index;
     double measured_m;
   };
+  struct RecentEpoch {
+    double t_s;
+    std::vector<EpochRange> ranges;
+  };
   // A range of the joint start: its key (an index into the keys the start fits), AP and value.
   struct JointRange {
     size_t key;
@@ -350,8 +354,7 @@ class SelfCalibrator {
   // The joint floor start's: the recent epochs' one-sided ranges and times, the epochs observed and
   // the one of the first floor start (0: none yet), the free floor's lattice, and the one-sided
   // density of constant spread: [corrected range step][distance bin], and off that table.
-  std::deque<std::vector<EpochRange>> recent_epochs_;
-  std::deque<double> recent_epoch_times_s_;
+  std::deque<RecentEpoch> recent_epochs_;
   uint64_t epochs_ = 0;
   uint64_t first_floor_start_epoch_ = 0;
   std::vector<Eigen::Vector3d> lattice_m_;
