@@ -880,6 +880,7 @@ void SelfCalibrator::RecentreNll(KeyState& state, double centre_m) const {
 }
 
 void SelfCalibrator::Refit(KeyState& state) {
+  CountPlaces(state);
   // The maximum-likelihood offset of the window's samples within reach of the current one: the
   // table's best entry, refined by the parabola through it and its neighbours.
   const double current = state.learned.offset_m;
@@ -988,7 +989,7 @@ void SelfCalibrator::Observe(double t_s, const std::vector<ObservedRange>& range
       CountInCell(state, state.samples.front(), -1);
       state.samples.pop_front();
     }
-    CountPlaces(state);
+    if (state.places == 0) CountPlaces(state);  // the first place at once, the rest at refits
     if (++state.since_refit >= options_.refit_every) Refit(state);
   }
   RepeatJointStart();
