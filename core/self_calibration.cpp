@@ -791,7 +791,7 @@ double SelfCalibrator::CellCap(const KeyState& state) {
          static_cast<double>(std::max<size_t>(1, occupied));
 }
 
-void SelfCalibrator::CountPlaces(KeyState& state) const {
+double SelfCalibrator::CountPlaces(KeyState& state) const {
   // Each cell's fixes share one error, and Refit weighs a cell as its samples up to CellCap: with
   // weights w_i those errors average to one of sd / sqrt(n), n = (sum w_i)^2 / sum w_i^2. A device
   // that stood at one place, but for a few early fixes in the cells round it, is so one place.
@@ -807,6 +807,7 @@ void SelfCalibrator::CountPlaces(KeyState& state) const {
   // A restored offset's places count while its samples do (the cells may be the same ones).
   state.learned.places =
       RestoredWeight(state) > 0 ? std::max(state.restored_places, state.places) : state.places;
+  return cap;
 }
 
 double SelfCalibrator::PlaceDoubt(const KeyState& state) const {
@@ -880,7 +881,9 @@ void SelfCalibrator::RecentreNll(KeyState& state, double centre_m) const {
 }
 
 void SelfCalibrator::Refit(KeyState& state) {
-  CountPlaces(state);
+  // A cell weighs as its samples up to the window's mean per cell: a place where the device
+  // stood for minutes counts as one place, not as the walk that follows it.
+  const double per_cell = CountPlaces(state);
   // The maximum-likelihood offset of the window's samples within reach of the current one: the
   // table's best entry, refined by the parabola through it and its neighbours.
   const double current = state.learned.offset_m;
@@ -894,9 +897,6 @@ void SelfCalibrator::Refit(KeyState& state) {
   const auto last =
       std::min(state.nll_size - 1,
                static_cast<size_t>(std::floor((current + reach - state.nll_low_m) / kNllStepM)));
-  // A cell weighs as its samples up to the window's mean per cell: a place where the device
-  // stood for minutes counts as one place, not as the walk that follows it.
-  const double per_cell = CellCap(state);
   std::vector<double> nll(last + 1, 0.0);
   for (const CellNll& cell : state.cells) {
     if (cell.samples == 0) continue;

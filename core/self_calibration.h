@@ -303,8 +303,8 @@ class SelfCalibrator {
   // The window's mean of samples per occupied cell: the most a cell weighs in a refit.
   static double CellCap(const KeyState& state);
   // The effective number of places (cells) of the window's samples, into state.places and the
-  // offset's: at a key's first learning sample and at each refit.
-  void CountPlaces(KeyState& state) const;
+  // offset's: at a key's first learning sample and at each refit. Returns the CellCap it used.
+  double CountPlaces(KeyState& state) const;
   double PlaceDoubt(const KeyState& state) const;
   // Density of a corrected range with the device anywhere on the free floor, per AP and mode.
   const std::vector<float>& FloorMixture(int ap_index, RangingMode mode);
