@@ -44,7 +44,8 @@ std::string Position(std::string_view text, size_t byte) {
 }  // namespace
 
 Error JsonError(const std::string& path, const std::string& what) {
-  return MakeError(ErrorCode::kParse, (path.empty() ? std::string("top level") : path) + ": " + what);
+  return MakeError(ErrorCode::kParse,
+                   (path.empty() ? std::string("top level") : path) + ": " + what);
 }
 
 Result<Json> ParseJsonText(std::string_view text, const std::string& source) {
@@ -55,8 +56,9 @@ Result<Json> ParseJsonText(std::string_view text, const std::string& source) {
     // nlohmann's text is "[json.exception.parse_error.101] parse error at line 1, column 2: ...".
     const size_t colon = what.find(": ");
     const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
-    return MakeError(ErrorCode::kParse, source + ": " + Position(text, e.byte > 0 ? e.byte - 1 : 0) +
-                                            ": invalid JSON: " + detail);
+    return MakeError(
+        ErrorCode::kParse,
+        source + ": " + Position(text, e.byte > 0 ? e.byte - 1 : 0) + ": invalid JSON: " + detail);
   } catch (const Json::exception& e) {
     // Not only parse_error: a number beyond a double's range (1e999) is out_of_range.406.
     const std::string what = e.what();
@@ -95,7 +97,8 @@ Result<const Json*> JsonObjectReader::Required(std::string_view key) {
 }
 
 Result<double> JsonNumber(const Json& value, const std::string& path) {
-  if (!value.is_number()) return JsonError(path, std::string("want a number, got ") + TypeName(value));
+  if (!value.is_number())
+    return JsonError(path, std::string("want a number, got ") + TypeName(value));
   const double number = value.get<double>();
   if (!std::isfinite(number)) return JsonError(path, "want a finite number");
   return number;

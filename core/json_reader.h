@@ -44,7 +44,8 @@ class JsonObjectReader {
   const std::string& path() const { return path_; }
 
  private:
-  JsonObjectReader(const Json* object, std::string path) : object_(object), path_(std::move(path)) {}
+  JsonObjectReader(const Json* object, std::string path)
+      : object_(object), path_(std::move(path)) {}
 
   const Json* object_;
   std::string path_;

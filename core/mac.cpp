@@ -18,8 +18,8 @@ Result<std::array<uint8_t, kCount>> ParseOctets(std::string_view text, const cha
   std::array<uint8_t, kCount> out{};
   const size_t expected_length = kCount * 3 - 1;
   auto bad = [&]() {
-    return MakeError(ErrorCode::kParse, std::string("'") + std::string(text) + "' is not a valid " +
-                                            what);
+    return MakeError(ErrorCode::kParse,
+                     std::string("'") + std::string(text) + "' is not a valid " + what);
   };
   if (text.size() != expected_length) return bad();
   const char separator = kCount > 1 ? text[2] : ':';

@@ -24,8 +24,8 @@ struct MacAddress {
   std::array<uint8_t, 6> bytes{};
 
   Oui oui() const { return Oui{{bytes[0], bytes[1], bytes[2]}}; }
-  std::string ToString() const;     // "a0:b1:c2:00:00:01"
-  std::string ToHex12() const;      // "a0b1c2000001", as in D-Bus object paths
+  std::string ToString() const;  // "a0:b1:c2:00:00:01"
+  std::string ToHex12() const;   // "a0b1c2000001", as in D-Bus object paths
   uint64_t ToU64() const;
   auto operator<=>(const MacAddress&) const = default;
 };

@@ -45,7 +45,7 @@ inline Error Wrap(Error error, const std::string& context) {
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : storage_(std::in_place_index<0>, std::move(value)) {}  // NOLINT
+  Result(T value) : storage_(std::in_place_index<0>, std::move(value)) {}      // NOLINT
   Result(Error error) : storage_(std::in_place_index<1>, std::move(error)) {}  // NOLINT
 
   bool has_value() const { return storage_.index() == 0; }
@@ -109,10 +109,10 @@ inline Result<void> Ok() { return {}; }
   lhs = std::move(tmp).value()
 
 // `RTTLOC_RETURN_IF_ERROR(Check(...));` returns the error of a failed Result<void> (or Result<T>).
-#define RTTLOC_RETURN_IF_ERROR(expr)                                        \
-  do {                                                                      \
-    auto rttloc_status_ = (expr);                                           \
-    if (!rttloc_status_.has_value()) return rttloc_status_.error();         \
+#define RTTLOC_RETURN_IF_ERROR(expr)                                \
+  do {                                                              \
+    auto rttloc_status_ = (expr);                                   \
+    if (!rttloc_status_.has_value()) return rttloc_status_.error(); \
   } while (false)
 
 }  // namespace rttloc::core

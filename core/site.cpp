@@ -162,7 +162,8 @@ Result<std::vector<SiteAp>> ParseAps(JsonObjectReader& top, const std::set<int>&
       if (!mac) return JsonError(bssid_path, mac.error().message);
       auto [it, inserted] = owner.emplace(*mac, ap.id);
       if (!inserted) {
-        return JsonError(bssid_path, mac->ToString() + " already belongs to AP '" + it->second + "'");
+        return JsonError(bssid_path,
+                         mac->ToString() + " already belongs to AP '" + it->second + "'");
       }
       ap.bssids.push_back(*mac);
     }

@@ -33,8 +33,9 @@ struct Floor {
 
 struct Obstacle {
   int level = 0;
-  std::vector<Eigen::Vector2d> polygon;  // at least 3 vertices; cells whose centre is inside are blocked
-  std::string kind;                      // free text: "shelf", "building", ...
+  std::vector<Eigen::Vector2d>
+      polygon;       // at least 3 vertices; cells whose centre is inside are blocked
+  std::string kind;  // free text: "shelf", "building", ...
 };
 
 struct Wall {

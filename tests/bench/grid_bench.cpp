@@ -9,14 +9,14 @@
 #include <sstream>
 
 #include "core/grid_map.h"
+#include "core/grid_posterior.h"
+#include "core/observation_model.h"
 #include "core/pipeline.h"
+#include "core/rate_vector.h"
 #include "core/replay.h"
 #include "core/sim/dense_replay.h"
 #include "core/sim/scenario.h"
 #include "core/sim/sim_world.h"
-#include "core/grid_posterior.h"
-#include "core/observation_model.h"
-#include "core/rate_vector.h"
 #include "core/transition.h"
 
 namespace rttloc::core {

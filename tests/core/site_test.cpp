@@ -85,7 +85,8 @@ TEST(SiteTest, RejectsBadInputNamingTheKey) {
   ExpectRejected("[[10, 10], [12, 10]", "[[10, \"a\"], [12, 10]", {"obstacles[0].polygon[0][1]"});
   ExpectRejected("\"from\": [0, 50], \"to\": [30, 50]", "\"from\": [0, 50], \"to\": [0, 50]",
                  {"walls[0]", "same point"});
-  ExpectRejected("{\"level\": 0, \"from\"", "{\"level\": 5, \"from\"", {"walls[0].level", "level 5"});
+  ExpectRejected("{\"level\": 0, \"from\"", "{\"level\": 5, \"from\"",
+                 {"walls[0].level", "level 5"});
   ExpectRejected("\"id\": \"ap-01\"", "\"id\": \"\"", {"aps[0].id"});
   ExpectRejected("[20.0, 30.0, 6.5]", "[20.0, 30.0]", {"aps[0].position", "3 numbers"});
   ExpectRejected("\"a0:b1:c2:00:00:11\"", "\"a0:b1:c2:00:00:1\"", {"aps[0].bssids[1]", "MAC"});
