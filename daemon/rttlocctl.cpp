@@ -394,20 +394,22 @@ int Offsets(bool json) {
     std::string oui, band, mode, source;
     double offset_m, sd_m;
     uint64_t n;
+    uint32_t places;
     bool mismatch;
   };
   std::vector<Row> rows;
-  if (sd_bus_message_enter_container(m, 'a', "(sssddtsb)") < 0) throw Failure("malformed reply");
+  if (sd_bus_message_enter_container(m, 'a', "(sssddtusb)") < 0) throw Failure("malformed reply");
   for (;;) {
     const char *oui = nullptr, *band = nullptr, *mode = nullptr, *source = nullptr;
     double offset_m = 0, sd_m = 0;
     uint64_t n = 0;
+    uint32_t places = 0;
     int mismatch = 0;
-    const int r = sd_bus_message_read(m, "(sssddtsb)", &oui, &band, &mode, &offset_m, &sd_m, &n,
-                                      &source, &mismatch);
+    const int r = sd_bus_message_read(m, "(sssddtusb)", &oui, &band, &mode, &offset_m, &sd_m, &n,
+                                      &places, &source, &mismatch);
     if (r < 0) throw Failure("malformed GetOffsets reply");
     if (r == 0) break;
-    rows.push_back({oui, band, mode, source, offset_m, sd_m, n, mismatch != 0});
+    rows.push_back({oui, band, mode, source, offset_m, sd_m, n, places, mismatch != 0});
   }
   sd_bus_message_exit_container(m);
   if (json) {
@@ -419,18 +421,20 @@ int Offsets(bool json) {
                      {"offset_m", row.offset_m},
                      {"sd_m", row.sd_m},
                      {"n", row.n},
+                     {"places", row.places},
                      {"source", row.source},
                      {"mismatch", row.mismatch}});
     }
     std::printf("%s\n", out.dump().c_str());
     return 0;
   }
-  std::printf("%-8s %-7s %-9s %10s %7s %7s %-11s %s\n", "OUI", "BAND", "MODE", "OFFSET_M", "SD_M",
-              "N", "SOURCE", "MISMATCH");
+  std::printf("%-8s %-7s %-9s %10s %7s %7s %6s %-11s %s\n", "OUI", "BAND", "MODE", "OFFSET_M",
+              "SD_M", "N", "PLACES", "SOURCE", "MISMATCH");
   for (const Row& row : rows) {
-    std::printf("%-8s %-7s %-9s %10.2f %7.2f %7llu %-11s %s\n", row.oui.c_str(), row.band.c_str(),
-                row.mode.c_str(), row.offset_m, row.sd_m, static_cast<unsigned long long>(row.n),
-                row.source.c_str(), row.mismatch ? "yes" : "no");
+    std::printf("%-8s %-7s %-9s %10.2f %7.2f %7llu %6u %-11s %s\n", row.oui.c_str(),
+                row.band.c_str(), row.mode.c_str(), row.offset_m, row.sd_m,
+                static_cast<unsigned long long>(row.n), row.places, row.source.c_str(),
+                row.mismatch ? "yes" : "no");
   }
   if (rows.empty()) std::printf("(no offset known yet)\n");
   return 0;

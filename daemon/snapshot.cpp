@@ -100,6 +100,7 @@ std::vector<sd::OffsetInfo> MakeOffsets(const std::vector<core::LearnedOffset>& 
     info.offset_m = offset.offset_m;
     info.sd_m = offset.sd_m;
     info.n = offset.n;
+    info.places = static_cast<uint32_t>(offset.places);
     info.source = std::string(core::OffsetSourceName(offset.source));
     info.mismatch = offset.mismatch;
     out.push_back(std::move(info));

@@ -314,10 +314,10 @@ struct LocatorService::Access {
       Result<std::vector<OffsetInfo>> offsets = s.handlers_.get_offsets();
       if (!offsets) return SetBusError(error, offsets.error());
       return ReplyWithArray(
-          m, "(sssddtsb)", *offsets, [](sd_bus_message* reply, const OffsetInfo& o) {
-            return sd_bus_message_append(reply, "(sssddtsb)", o.oui.c_str(), o.band.c_str(),
-                                         o.mode.c_str(), o.offset_m, o.sd_m, o.n, o.source.c_str(),
-                                         static_cast<int>(o.mismatch));
+          m, "(sssddtusb)", *offsets, [](sd_bus_message* reply, const OffsetInfo& o) {
+            return sd_bus_message_append(reply, "(sssddtusb)", o.oui.c_str(), o.band.c_str(),
+                                         o.mode.c_str(), o.offset_m, o.sd_m, o.n, o.places,
+                                         o.source.c_str(), static_cast<int>(o.mismatch));
           });
     });
   }
@@ -444,7 +444,7 @@ const sd_bus_vtable kManagerVtable[] = {
                              SD_BUS_PARAM(grid), A::GetPosterior, SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_METHOD_WITH_NAMES("GetSite", "", , "s", SD_BUS_PARAM(site_json), A::GetSite,
                              SD_BUS_VTABLE_UNPRIVILEGED),
-    SD_BUS_METHOD_WITH_NAMES("GetOffsets", "", , "a(sssddtsb)", SD_BUS_PARAM(offsets),
+    SD_BUS_METHOD_WITH_NAMES("GetOffsets", "", , "a(sssddtusb)", SD_BUS_PARAM(offsets),
                              A::GetOffsets, SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_METHOD_WITH_NAMES("GetRssiLevels", "", , "a(ssddt)", SD_BUS_PARAM(levels),
                              A::GetRssiLevels, SD_BUS_VTABLE_UNPRIVILEGED),

@@ -89,8 +89,9 @@ struct OffsetInfo {
   std::string mode;  // one_sided|two_sided
   double offset_m = 0.0;
   double sd_m = 0.0;
-  uint64_t n = 0;      // ranges that informed it
-  std::string source;  // site|prior|initialised|learned|restored
+  uint64_t n = 0;       // ranges that informed it
+  uint32_t places = 0;  // 10 m cells its fixes were at (docs/formats.md, "places")
+  std::string source;   // site|prior|initialised|learned|restored
   bool mismatch = false;
 };
 

@@ -33,7 +33,7 @@
       <arg name="site_json" type="s" direction="out"/>
     </method>
     <method name="GetOffsets">
-      <arg name="offsets" type="a(sssddtsb)" direction="out"/>
+      <arg name="offsets" type="a(sssddtusb)" direction="out"/>
     </method>
     <method name="GetRssiLevels">
       <arg name="levels" type="a(ssddt)" direction="out"/>

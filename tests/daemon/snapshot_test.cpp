@@ -108,6 +108,29 @@ TEST(SnapshotTest, OffsetsAndTheSourceOfAnApsOffset) {
   EXPECT_DOUBLE_EQ(site_offset->offset_m, 1.5);
   EXPECT_EQ(site_offset->source, "site");
   EXPECT_FALSE(site_offset->mismatch);
+  EXPECT_EQ(site_offset->places, 0u);
+}
+
+TEST(SnapshotTest, ALearnedOffsetKeepsItsPlacesAndCounts) {
+  core::LearnedOffset learned;
+  learned.key = {*core::ParseOui("a0:b1:c2"), core::SubBand::k2g4, core::RangingMode::kOneSided};
+  learned.offset_m = 2571.25;
+  learned.sd_m = 0.75;
+  learned.n = 4200;
+  learned.places = 17;
+  learned.source = core::OffsetSource::kLearned;
+  learned.mismatch = true;
+  const std::vector<sd::OffsetInfo> offsets = MakeOffsets({learned});
+  ASSERT_EQ(offsets.size(), 1u);
+  EXPECT_EQ(offsets[0].oui, "a0:b1:c2");
+  EXPECT_EQ(offsets[0].band, "2g4");
+  EXPECT_EQ(offsets[0].mode, "one_sided");
+  EXPECT_DOUBLE_EQ(offsets[0].offset_m, 2571.25);
+  EXPECT_DOUBLE_EQ(offsets[0].sd_m, 0.75);
+  EXPECT_EQ(offsets[0].n, 4200u);
+  EXPECT_EQ(offsets[0].places, 17u);
+  EXPECT_EQ(offsets[0].source, "learned");
+  EXPECT_TRUE(offsets[0].mismatch);
 }
 
 TEST(SnapshotTest, RssiLevelsNameTheirApAndBandFamily) {

@@ -124,6 +124,9 @@ class OffsetsStateTest(unittest.TestCase):
         self.assertNotIn("Ranging:", status.stdout)  # the simulator ranges
         rows = self.wait_for_learned_offsets(daemon, timeout=150)
         learned_keys = {key(r) for r in rows if r["source"] in LEARNED}
+        for row in rows:  # GetOffsets counts the places as the state file will
+            if row["source"] == "learned" and row["mode"] == "one_sided":
+                self.assertGreaterEqual(row["places"], 1, row)
         self.wait_for_state_file(learned_keys)
         daemon.proc.kill()  # SIGKILL: no clean shutdown, only the periodic saves count
         daemon.proc.wait(timeout=10)
@@ -155,6 +158,7 @@ class OffsetsStateTest(unittest.TestCase):
             self.assertEqual(got["offset_m"], entry["offset_m"], k)
             self.assertEqual(got["sd_m"], entry["sd_m"], k)
             self.assertEqual(got["n"], entry["n"], k)
+            self.assertEqual(got["places"], entry["places"], k)
             self.assertEqual(got["mismatch"], entry["mismatch"], k)
         self.assertIn(f"restored {len(saved)} learned offsets from {self.state_file}",
                       restarted.read_log())
@@ -176,11 +180,11 @@ class OffsetsStateTest(unittest.TestCase):
         table = harness.ctl(self.bus, "offsets")
         self.assertEqual(table.returncode, 0, table.stderr)
         lines = table.stdout.splitlines()
-        self.assertRegex(lines[0], r"^OUI +BAND +MODE +OFFSET_M +SD_M +N +SOURCE +MISMATCH$")
+        self.assertRegex(lines[0], r"^OUI +BAND +MODE +OFFSET_M +SD_M +N +PLACES +SOURCE +MISMATCH$")
         self.assertTrue(any(" restored " in line for line in lines[1:]), table.stdout)
         for line in lines[1:]:
             self.assertRegex(line, r"^[0-9a-f]{2}:[0-9a-f]{2}:[0-9a-f]{2} +\S+ +(one|two)_sided "
-                                   r"+-?\d+\.\d\d +\d+\.\d\d +\d+ +\S+ +(yes|no)$")
+                                   r"+-?\d+\.\d\d +\d+\.\d\d +\d+ +\d+ +\S+ +(yes|no)$")
 
         # A reload (SIGHUP) saves what changed and reads the file back: nothing learned is lost.
         restarted.proc.send_signal(signal.SIGHUP)

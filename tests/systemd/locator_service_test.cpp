@@ -62,8 +62,8 @@ class LocatorServiceTest : public ::testing::Test {
     handlers.get_offsets = [this]() -> core::Result<std::vector<OffsetInfo>> {
       if (no_offsets_) return core::MakeError(core::ErrorCode::kUnsupported, "no radio here");
       return std::vector<OffsetInfo>{
-          {"a0:b1:c2", "5g-low", "one_sided", 2614.875, 0.5, 1260, "learned", false},
-          {"d0:e1:f2", "2g4", "one_sided", 452.25, 2.5, 180, "restored", true}};
+          {"a0:b1:c2", "5g-low", "one_sided", 2614.875, 0.5, 1260, 31, "learned", false},
+          {"d0:e1:f2", "2g4", "one_sided", 452.25, 2.5, 180, 3, "restored", true}};
     };
     handlers.get_rssi_levels = [this]() -> core::Result<std::vector<RssiLevelInfo>> {
       if (no_offsets_) return core::MakeError(core::ErrorCode::kUnsupported, "no radio here");
@@ -594,24 +594,25 @@ TEST_F(LocatorServiceTest, GetOffsetsListsEveryKeyOrSaysWhyNot) {
   CallResult r = Call(kRootPath, kManagerInterface, "GetOffsets");
   ASSERT_TRUE(r.reply) << r.error_name << ": " << r.error_message;
   sd_bus_message* m = r.reply.get();
-  ASSERT_GE(sd_bus_message_enter_container(m, 'a', "(sssddtsb)"), 0);
+  ASSERT_GE(sd_bus_message_enter_container(m, 'a', "(sssddtusb)"), 0);
   std::vector<std::string> rows;
   for (;;) {
     const char *oui, *band, *mode, *source;
     double offset_m, sd_m;
     uint64_t n;
+    uint32_t places;
     int mismatch;
-    const int read = sd_bus_message_read(m, "(sssddtsb)", &oui, &band, &mode, &offset_m, &sd_m, &n,
-                                         &source, &mismatch);
+    const int read = sd_bus_message_read(m, "(sssddtusb)", &oui, &band, &mode, &offset_m, &sd_m, &n,
+                                         &places, &source, &mismatch);
     ASSERT_GE(read, 0);
     if (read == 0) break;
     rows.push_back(std::string(oui) + " " + band + " " + mode + " " + std::to_string(offset_m) +
-                   " " + std::to_string(sd_m) + " " + std::to_string(n) + " " + source + " " +
-                   (mismatch ? "yes" : "no"));
+                   " " + std::to_string(sd_m) + " " + std::to_string(n) + " " +
+                   std::to_string(places) + " " + source + " " + (mismatch ? "yes" : "no"));
   }
   EXPECT_EQ(rows, (std::vector<std::string>{
-                      "a0:b1:c2 5g-low one_sided 2614.875000 0.500000 1260 learned no",
-                      "d0:e1:f2 2g4 one_sided 452.250000 2.500000 180 restored yes"}));
+                      "a0:b1:c2 5g-low one_sided 2614.875000 0.500000 1260 31 learned no",
+                      "d0:e1:f2 2g4 one_sided 452.250000 2.500000 180 3 restored yes"}));
   no_offsets_ = true;
   CallResult none = Call(kRootPath, kManagerInterface, "GetOffsets");
   EXPECT_EQ(none.error_name, kErrorNotSupported);
