@@ -90,28 +90,28 @@ int RunUji(const UjiArgs& args) {
 
 void RegisterImport(CLI::App& app) {
   CLI::App* command =
-      app.add_subcommand("import", "Convert a public data set into site and replay files");
+      app.add_subcommand("import", "convert a public data set into site and replay files");
   command->require_subcommand(1);
 
   auto args = std::make_shared<RttWalksArgs>();
   CLI::App* rtt_walks = command->add_subcommand(
       "rtt-walks",
-      "The two-sided RTT walks of github.com/haiyaoyu/RTT-Indoor-localization-data-set: each "
+      "the two-sided RTT walks of github.com/haiyaoyu/RTT-Indoor-localization-data-set: each "
       "venue folder becomes <venue>.site.json and one <venue>-<walk>.replay.jsonl per walk CSV");
-  rtt_walks->add_option("venue", args->venues, "Venue folder(s): AP_idx*.csv and walk CSVs")
+  rtt_walks->add_option("venue", args->venues, "venue folder(s): AP_idx*.csv and walk CSVs")
       ->required();
-  rtt_walks->add_option("--out", args->out_dir, "Output folder (created if missing)")->required();
+  rtt_walks->add_option("--out", args->out_dir, "output folder (created if missing)")->required();
   rtt_walks->callback([args]() { CommandStatus() = RunRttWalks(*args); });
 
   auto uji = std::make_shared<UjiArgs>();
   CLI::App* uji_command = command->add_subcommand(
       "uji-rtt-eval",
-      "The static two-sided ranges of github.com/matey97/evaluation-wifi-rtt: the 01/02 files "
+      "the static two-sided ranges of github.com/matey97/evaluation-wifi-rtt: the 01/02 files "
       "become uji-ranging.site.json with one replay each, the 04 files uji-lab.site.json with "
       "one replay per point (the layout solved from the true distances)");
-  uji_command->add_option("folder", uji->folder, "The data set's folder (01_*.csv .. 04_*.csv)")
+  uji_command->add_option("folder", uji->folder, "the data set's folder (01_*.csv .. 04_*.csv)")
       ->required();
-  uji_command->add_option("--out", uji->out_dir, "Output folder (created if missing)")->required();
+  uji_command->add_option("--out", uji->out_dir, "output folder (created if missing)")->required();
   uji_command->callback([uji]() { CommandStatus() = RunUji(*uji); });
 }
 
