@@ -190,6 +190,9 @@ install(FILES systemd/org.rttloc.Locator1.xml DESTINATION ${CMAKE_INSTALL_DATADI
 install(FILES etc/rttlocd.conf DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/rttloc)
 install(FILES etc/sites/boxstore.site.json DESTINATION ${CMAKE_INSTALL_DATADIR}/rttloc/sites)
 install(FILES docs/daemon.md docs/dbus-api.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES docs/man/rttloc.1 docs/man/rttlocctl.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES docs/man/rttlocd.conf.5 DESTINATION ${CMAKE_INSTALL_MANDIR}/man5)
+install(FILES docs/man/rttlocd.8 DESTINATION ${CMAKE_INSTALL_MANDIR}/man8)
 
 if(RTTLOC_BUILD_TESTS)
   enable_testing()

@@ -52,6 +52,8 @@ class InstallTest(unittest.TestCase):
                      "usr/share/dbus-1/interfaces/org.rttloc.Locator1.xml",
                      "usr/share/rttloc/sites/boxstore.site.json",
                      "usr/share/doc/rttloc/daemon.md", "usr/share/doc/rttloc/dbus-api.md",
+                     "usr/share/man/man8/rttlocd.8", "usr/share/man/man5/rttlocd.conf.5",
+                     "usr/share/man/man1/rttlocctl.1", "usr/share/man/man1/rttloc.1",
                      "etc/rttloc/rttlocd.conf"]:
             self.assertTrue(os.path.isfile(os.path.join(self.dest, path)), path)
         for program in ["usr/sbin/rttlocd", "usr/bin/rttlocctl"]:
