@@ -4,44 +4,17 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstring>
 #include <string_view>
 
 #include "core/file_io.h"
 #include "core/offset_state.h"
+#include "daemon/posix.h"
 
 namespace rttloc::daemon {
 
-using core::ErrorCode;
-using core::MakeError;
 using core::Result;
 
 namespace {
-
-core::Error SysError(const std::string& what, int error) {
-  return MakeError(ErrorCode::kIo, what + ": " + std::strerror(error), error);
-}
-
-// Closes on every path out.
-class Fd {
- public:
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const { return fd_; }
-  // Closing can report a deferred write error (NFS, quotas): it is part of the write.
-  int Close() {
-    const int r = ::close(fd_);
-    fd_ = -1;
-    return r;
-  }
-
- private:
-  int fd_;
-};
 
 Result<void> WriteAll(int fd, std::string_view text, const std::string& name) {
   size_t done = 0;
@@ -65,7 +38,7 @@ Result<void> WriteFileAtomically(const std::filesystem::path& path, std::string_
   const std::filesystem::path temporary = path.string() + ".tmp";
   const std::string temporary_name = temporary.string();
   // A stale temporary file from a crash is simply replaced (O_TRUNC).
-  Fd fd(
+  UniqueFd fd(
       ::open(temporary_name.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644));
   if (fd.get() < 0) return SysError(temporary_name + ": cannot create", errno);
   auto written = [&]() -> Result<void> {
@@ -82,7 +55,7 @@ Result<void> WriteFileAtomically(const std::filesystem::path& path, std::string_
     return written.error();
   }
   // The rename is durable only once the folder's entry is on disk.
-  Fd dir(::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  UniqueFd dir(::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
   if (dir.get() < 0) return SysError(folder.string() + ": cannot open to fsync", errno);
   if (::fsync(dir.get()) != 0) return SysError(folder.string() + ": fsync", errno);
   return core::Ok();
