@@ -154,6 +154,8 @@ add_library(rttloc_daemon STATIC
   daemon/backend.cpp
   daemon/daemon.cpp
   daemon/georef.cpp
+  daemon/nmea.cpp
+  daemon/nmea_feed.cpp
   daemon/snapshot.cpp
   daemon/state_store.cpp
 )

@@ -118,6 +118,7 @@ Result<Config> LoadSettings(const CommandLine& command_line) {
     config.daemon.site = Absolute(config.daemon.site, base).string();
     config.daemon.replay = Absolute(config.daemon.replay, base).string();
     config.daemon.state_file = Absolute(config.daemon.state_file, base).string();
+    config.daemon.nmea_socket = Absolute(config.daemon.nmea_socket, base).string();
   } else if (command_line.config_required) {
     return MakeError(ErrorCode::kNotFound, path + ": no such file");
   }
@@ -230,6 +231,7 @@ Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) 
                           d->loop_->AddSignal(SIGINT, [self] { self->loop_->Exit(0); }));
   RTTLOC_ASSIGN_OR_RETURN(d->sighup_,
                           d->loop_->AddSignal(SIGHUP, [self] { (void)self->Reload(); }));
+  RTTLOC_RETURN_IF_ERROR(d->OpenNmeaFeed());
   RTTLOC_RETURN_IF_ERROR(d->SetUpBus());
   RTTLOC_ASSIGN_OR_RETURN(bool watchdog, d->loop_->EnableWatchdog());
   // Only now that start-up cannot fail (its errors are one line): the learned offsets.
@@ -245,6 +247,26 @@ Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) 
       d->config_.daemon.backend.c_str(), d->site_name_.c_str(), d->config_.daemon.bus.c_str(),
       watchdog ? ", watchdog on" : "", status.c_str());
   return d;
+}
+
+Result<void> Daemon::OpenNmeaFeed() {
+  const DaemonOptions& settings = config_.daemon;
+  const bool same = nmea_ && nmea_->path() == settings.nmea_socket &&
+                    nmea_->group() == settings.nmea_socket_group;
+  if (!same) {
+    nmea_.reset();
+    if (settings.nmea_socket.empty()) return core::Ok();
+    RTTLOC_ASSIGN_OR_RETURN(
+        nmea_, NmeaFeed::Create(*loop_, settings.nmea_socket, settings.nmea_socket_group));
+    Log(LogLevel::kInfo, "NMEA feed on %s (mode 0660%s%s)", settings.nmea_socket.c_str(),
+        settings.nmea_socket_group.empty() ? "" : ", group ", settings.nmea_socket_group.c_str());
+  }
+  if (engine_ && !engine_->pipeline->site().georef) {
+    Log(LogLevel::kWarning,
+        "NMEA feed: site '%s' has no georef, so there is no latitude and longitude to send",
+        site_name_.c_str());
+  }
+  return core::Ok();
 }
 
 Result<void> Daemon::SetUpBus() {
@@ -351,8 +373,19 @@ void Daemon::Step() {
 
 void Daemon::Publish(const core::Fix& fix, double update_ms) {
   Engine& e = *engine_;
-  service_->PublishFix(
-      MakePositionFix(fix, *e.pipeline, RealtimeUsec(fix.t_s), e.backend->truth()));
+  const sd::PositionFix published =
+      MakePositionFix(fix, *e.pipeline, RealtimeUsec(fix.t_s), e.backend->truth());
+  if (nmea_ && published.latitude_deg != sd::kUnknown) {
+    NmeaFix nmea;
+    nmea.utc_usec = published.timestamp_usec;
+    nmea.latitude_deg = published.latitude_deg;
+    nmea.longitude_deg = published.longitude_deg;
+    if (published.altitude_m != sd::kUnknown) nmea.altitude_m = published.altitude_m;
+    nmea.accuracy_m = published.accuracy_m;
+    nmea.used_aps = published.used_aps;
+    nmea_->Publish(nmea);
+  }
+  service_->PublishFix(published);
   e.last_fix_s = fix.t_s;
   ++e.fixes;
   if (sd::MaxLogLevel() >= LogLevel::kDebug) {
@@ -696,6 +729,9 @@ Result<void> Daemon::Reload() {
     return fail(engine.error());
   }
   config_ = std::move(*config);
+  if (auto feed = OpenNmeaFeed(); !feed) {
+    Log(LogLevel::kError, "reload: the NMEA feed is off: %s", feed.error().ToString().c_str());
+  }
   RestoreOffsets(carried ? &*carried : nullptr);
   SyncIoWatches();
   Housekeeping(NowS());

@@ -20,6 +20,7 @@
 #include "core/result.h"
 #include "daemon/backend.h"
 #include "daemon/config.h"
+#include "daemon/nmea_feed.h"
 #include "daemon/offset_book.h"
 #include "systemd/event_loop.h"
 #include "systemd/locator_service.h"
@@ -81,6 +82,9 @@ class Daemon {
   // No radio here (`why`): no engine, the configured site's name kept for SiteName.
   core::Result<void> BecomeUnavailable(const core::Error& why, const Config& config);
   core::Result<void> SetUpBus();
+  // Opens the NMEA feed of [Daemon] NmeaSocket (or closes it when the key is empty) unless the
+  // running one already is that; warns when the site has no georef to give it positions.
+  core::Result<void> OpenNmeaFeed();
   double NowS() const;
   uint64_t RealtimeUsec(double backend_s) const;
   void Step();
@@ -105,6 +109,7 @@ class Daemon {
   std::string unavailable_state_ = "unsupported";
   sd::SdBusPtr bus_;
   std::unique_ptr<sd::LocatorService> service_;
+  std::unique_ptr<NmeaFeed> nmea_;
   sd::Timer wake_;
   std::map<int, sd::IoWatch> io_watches_;
   sd::SignalWatch sigterm_, sigint_, sighup_;

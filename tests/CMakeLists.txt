@@ -82,6 +82,8 @@ rttloc_test(backend_test daemon/backend_test.cpp LIBS rttloc_daemon)
 rttloc_test(georef_test daemon/georef_test.cpp LIBS rttloc_daemon)
 rttloc_test(offset_book_test daemon/offset_book_test.cpp LIBS rttloc_daemon)
 rttloc_test(snapshot_test daemon/snapshot_test.cpp LIBS rttloc_daemon)
+rttloc_test(nmea_test daemon/nmea_test.cpp LIBS rttloc_daemon)
+rttloc_test(nmea_feed_test daemon/nmea_feed_test.cpp LIBS rttloc_daemon)
 rttloc_test(state_store_test daemon/state_store_test.cpp LIBS rttloc_daemon)
 
 # Fuzz targets (tests/fuzz/README.md). Every build runs each over its committed corpus
@@ -136,3 +138,4 @@ rttloc_integration_test(api_doc_test)
 rttloc_integration_test(demo_test)
 rttloc_integration_test(offsets_state_test)
 rttloc_integration_test(man_test)
+rttloc_integration_test(nmea_feed_test)

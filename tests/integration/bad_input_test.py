@@ -51,6 +51,14 @@ class BadInputTest(unittest.TestCase):
         conf = self.write("c.conf", "[Daemon]\nBackend=wifi\n")
         self.assertFailsWithOneLine(["--config", conf], conf + ":2", "Backend", "wifi")
 
+    def test_nmea_socket_that_cannot_be_opened(self):
+        conf = self.write("n.conf", f"[Daemon]\nBackend=sim\nNmeaSocket={self.dir}/none/nmea.sock\n")
+        self.assertFailsWithOneLine(["--config", conf], "NMEA socket " + self.dir + "/none/nmea.sock",
+                                    "bind: No such file or directory")
+        notes = self.write("notes.txt", "not a socket\n")
+        conf = self.write("m.conf", f"[Daemon]\nBackend=sim\nNmeaSocket={notes}\n")
+        self.assertFailsWithOneLine(["--config", conf], notes, "a file that is not a socket is there")
+
     def test_missing_configuration_file(self):
         self.assertFailsWithOneLine(["--config", self.dir + "/none.conf"], "none.conf",
                                     "no such file")

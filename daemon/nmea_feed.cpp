@@ -1,0 +1,180 @@
+#include "daemon/nmea_feed.h"
+
+#include <grp.h>
+#include <sys/epoll.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+
+#include <cerrno>
+#include <cstring>
+#include <vector>
+
+#include <systemd/sd-event.h>
+
+#include "systemd/log.h"
+
+namespace rttloc::daemon {
+
+using core::ErrorCode;
+using core::MakeError;
+using core::Result;
+using sd::Log;
+using sd::LogLevel;
+
+namespace {
+
+Result<gid_t> GroupId(const std::string& name) {
+  std::vector<char> buffer(16384);
+  group entry{};
+  group* found = nullptr;
+  const int r = getgrnam_r(name.c_str(), &entry, buffer.data(), buffer.size(), &found);
+  if (r != 0) return SysError("group " + name, r);
+  if (found == nullptr) return MakeError(ErrorCode::kNotFound, "no group named " + name);
+  return found->gr_gid;
+}
+
+}  // namespace
+
+NmeaFeed::NmeaFeed(sd::EventLoop& loop, std::filesystem::path path, std::string group)
+    : loop_(loop), path_(std::move(path)), group_(std::move(group)) {}
+
+Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Create(sd::EventLoop& loop,
+                                                   const std::filesystem::path& path,
+                                                   const std::string& group) {
+  const std::string name = path.string();
+  if (!path.is_absolute()) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "NMEA socket " + name + ": want an absolute path");
+  }
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (name.size() >= sizeof address.sun_path) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "NMEA socket " + name + ": longer than a Unix socket path may be (" +
+                         std::to_string(sizeof address.sun_path - 1) + " bytes)");
+  }
+  std::memcpy(address.sun_path, name.c_str(), name.size() + 1);
+  std::optional<gid_t> gid;
+  if (!group.empty()) {
+    Result<gid_t> found = GroupId(group);
+    if (!found) return core::Wrap(found.error(), "NMEA socket " + name);
+    gid = *found;
+  }
+  // A socket left by a crash is ours to replace; a file of any other kind is not.
+  struct stat existing {};
+  if (::lstat(name.c_str(), &existing) == 0) {
+    if (!S_ISSOCK(existing.st_mode)) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "NMEA socket " + name + ": a file that is not a socket is there");
+    }
+    if (::unlink(name.c_str()) != 0) return SysError("NMEA socket " + name + ": unlink", errno);
+  }
+
+  std::unique_ptr<NmeaFeed> feed(new NmeaFeed(loop, path, group));
+  feed->listener_ = UniqueFd(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+  const int fd = feed->listener_.get();
+  if (fd < 0) return SysError("NMEA socket: socket", errno);
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    return SysError("NMEA socket " + name + ": bind", errno);
+  }
+  struct stat bound {};
+  if (::lstat(name.c_str(), &bound) == 0) {
+    feed->device_ = bound.st_dev;
+    feed->inode_ = bound.st_ino;
+  }
+  // Connecting takes write permission on the file: the position is for the owner and the group.
+  if (::chmod(name.c_str(), 0660) != 0) return SysError("NMEA socket " + name + ": chmod", errno);
+  if (gid && ::chown(name.c_str(), static_cast<uid_t>(-1), *gid) != 0) {
+    return SysError("NMEA socket " + name + ": cannot give it to group " + group +
+                        " (is rttlocd's user a member? SupplementaryGroups=" + group + ")",
+                    errno);
+  }
+  if (::listen(fd, 8) != 0) return SysError("NMEA socket " + name + ": listen", errno);
+  NmeaFeed* self = feed.get();
+  RTTLOC_ASSIGN_OR_RETURN(feed->listener_watch_,
+                          loop.AddIo(fd, EPOLLIN, [self](uint32_t) { self->Accept(); }));
+  return feed;
+}
+
+NmeaFeed::~NmeaFeed() {
+  clients_.clear();
+  dropped_.clear();
+  listener_watch_ = sd::IoWatch();
+  struct stat now {};
+  if (inode_ != 0 && ::lstat(path_.c_str(), &now) == 0 && now.st_dev == device_ &&
+      now.st_ino == inode_) {
+    ::unlink(path_.c_str());
+  }
+}
+
+void NmeaFeed::Accept() {
+  dropped_.clear();
+  for (;;) {
+    UniqueFd fd(::accept4(listener_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
+    if (fd.get() < 0) {
+      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR && errno != ECONNABORTED) {
+        Log(LogLevel::kWarning, "NMEA socket %s: accept: %s", path_.c_str(), std::strerror(errno));
+      }
+      if (errno == EINTR || errno == ECONNABORTED) continue;
+      return;
+    }
+    if (clients_.size() >= kMostNmeaClients) {
+      Log(LogLevel::kWarning, "NMEA socket %s: %zu clients already, one more refused",
+          path_.c_str(), clients_.size());
+      continue;  // closes it
+    }
+    clients_.push_back(Client{std::move(fd), {}});
+    auto client = std::prev(clients_.end());
+    const int client_fd = client->fd.get();
+    // Clients have nothing to say: what they send is read and dropped, and the end of it (or an
+    // error) ends the client.
+    Result<sd::IoWatch> watch = loop_.AddIo(client_fd, EPOLLIN, [this, client](uint32_t) {
+      char discard[512];
+      for (;;) {
+        const ssize_t n = ::recv(client->fd.get(), discard, sizeof discard, MSG_DONTWAIT);
+        if (n > 0) continue;
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return;
+        if (n < 0 && errno == EINTR) continue;
+        Drop(client, n == 0 ? "closed" : std::strerror(errno));
+        return;
+      }
+    });
+    if (!watch) {
+      Log(LogLevel::kWarning, "NMEA socket %s: %s", path_.c_str(),
+          watch.error().ToString().c_str());
+      clients_.erase(client);
+      continue;
+    }
+    client->watch = std::move(*watch);
+    Log(LogLevel::kDebug, "NMEA socket %s: a client connected (%zu now)", path_.c_str(),
+        clients_.size());
+  }
+}
+
+void NmeaFeed::Drop(std::list<Client>::iterator client, const char* why) {
+  // Its watch may be the one whose callback runs now: it is switched off here and destroyed,
+  // with the connection, at the next Accept or Publish.
+  (void)sd_event_source_set_enabled(client->watch.get(), SD_EVENT_OFF);
+  dropped_.splice(dropped_.end(), clients_, client);
+  Log(LogLevel::kDebug, "NMEA socket %s: a client left (%s; %zu now)", path_.c_str(), why,
+      clients_.size());
+}
+
+void NmeaFeed::Publish(const NmeaFix& fix) {
+  dropped_.clear();
+  if (clients_.empty()) return;
+  const std::string sentences = FormatNmeaEpoch(fix);
+  for (auto client = clients_.begin(); client != clients_.end();) {
+    const auto next = std::next(client);
+    const ssize_t n =
+        ::send(client->fd.get(), sentences.data(), sentences.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    // Half an epoch would break the next one's framing: a client that cannot take it all goes.
+    if (n != static_cast<ssize_t>(sentences.size())) {
+      Drop(client, n < 0 ? std::strerror(errno) : "not reading");
+    }
+    client = next;
+  }
+}
+
+}  // namespace rttloc::daemon
