@@ -182,7 +182,9 @@ set(RTTLOC_SYSUSERS_DIR "lib/sysusers.d" CACHE STRING
 set(RTTLOC_SBINDIR "${CMAKE_INSTALL_FULL_SBINDIR}")
 set(RTTLOC_DOCDIR "${CMAKE_INSTALL_FULL_DOCDIR}")
 configure_file(etc/rttlocd.service.in ${PROJECT_BINARY_DIR}/etc/rttlocd.service @ONLY)
-install(FILES ${PROJECT_BINARY_DIR}/etc/rttlocd.service DESTINATION ${RTTLOC_SYSTEMD_UNIT_DIR})
+configure_file(etc/rttlocd-nmea.socket.in ${PROJECT_BINARY_DIR}/etc/rttlocd-nmea.socket @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/etc/rttlocd.service ${PROJECT_BINARY_DIR}/etc/rttlocd-nmea.socket
+        DESTINATION ${RTTLOC_SYSTEMD_UNIT_DIR})
 install(FILES etc/rttloc.sysusers.conf DESTINATION ${RTTLOC_SYSUSERS_DIR} RENAME rttloc.conf)
 install(FILES etc/dbus-1/org.rttloc.Locator1.conf
         DESTINATION ${CMAKE_INSTALL_DATADIR}/dbus-1/system.d)

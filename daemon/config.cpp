@@ -173,8 +173,6 @@ void AddDaemonKeys(std::vector<Key>& k) {
                            [d](Config& c) -> uint32_t& { return d(c).max_posterior_cells; }));
   k.push_back(StringKey("Daemon", "NmeaSocket",
                         [d](Config& c) -> std::string& { return d(c).nmea_socket; }));
-  k.push_back(StringKey("Daemon", "NmeaSocketGroup",
-                        [d](Config& c) -> std::string& { return d(c).nmea_socket_group; }));
 }
 
 // [Calibration]: self-calibration of offsets while running (core/self_calibration.h) and where

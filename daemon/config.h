@@ -31,10 +31,9 @@ struct DaemonOptions {
   double fix_timeout_s = 10.0;  // ranging without a fix for this long: degraded
   double ap_forget_s = 60.0;    // an AccessPoint object goes when unseen for this long
   uint32_t max_posterior_cells = 250'000;  // cap on GetPosterior's max_cells
-  // The NMEA feed (daemon/nmea_feed.h): the Unix socket to listen on (empty: no feed) and the
-  // group that may connect (empty: rttlocd's own).
+  // The NMEA feed (daemon/nmea_feed.h): the Unix socket to listen on (empty: none, unless
+  // systemd passes one).
   std::string nmea_socket;
-  std::string nmea_socket_group;
   // [Calibration]: where learned offsets persist (empty: $STATE_DIRECTORY/offsets.json, else
   // nowhere) and how often they are saved when they changed.
   std::string state_file;

@@ -1,6 +1,7 @@
 #include "daemon/daemon.h"
 
 #include <sys/epoll.h>
+#include <systemd/sd-daemon.h>
 
 #include <algorithm>
 #include <cmath>
@@ -58,6 +59,29 @@ std::filesystem::path Absolute(const std::filesystem::path& path,
                                const std::filesystem::path& base) {
   if (path.empty() || path.is_absolute()) return path;
   return (base / path).lexically_normal();
+}
+
+// The listening socket systemd passed as "nmea" (rttlocd-nmea.socket), if any. Other passed
+// descriptors are not rttlocd's: closed, with a warning.
+UniqueFd TakeInheritedNmeaSocket() {
+  char** names = nullptr;
+  const int count = sd_listen_fds_with_names(1, &names);
+  UniqueFd nmea;
+  for (int i = 0; i < count; ++i) {
+    UniqueFd fd(SD_LISTEN_FDS_START + i);
+    const std::string name = names != nullptr ? names[i] : "unknown";
+    if (name == "nmea" && nmea.get() < 0) {
+      nmea = std::move(fd);
+    } else {
+      Log(LogLevel::kWarning, "closing a descriptor systemd passed that is not rttlocd's (%s)",
+          name.c_str());
+    }
+  }
+  if (names != nullptr) {
+    for (int i = 0; i < count; ++i) free(names[i]);
+    free(names);
+  }
+  return nmea;
 }
 
 // The Locator's processing clock: how long each range event takes, for the debug log.
@@ -211,6 +235,7 @@ Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) 
     }
   }
   RTTLOC_ASSIGN_OR_RETURN(d->loop_, sd::EventLoop::Create());
+  d->inherited_nmea_ = TakeInheritedNmeaSocket();
 
   Result<std::unique_ptr<Engine>> engine = d->StartEngine(d->config_, nullptr);
   if (engine) {
@@ -251,15 +276,21 @@ Result<std::unique_ptr<Daemon>> Daemon::Create(const CommandLine& command_line) 
 
 Result<void> Daemon::OpenNmeaFeed() {
   const DaemonOptions& settings = config_.daemon;
-  const bool same = nmea_ && nmea_->path() == settings.nmea_socket &&
-                    nmea_->group() == settings.nmea_socket_group;
+  if (inherited_nmea_.get() >= 0) {
+    RTTLOC_ASSIGN_OR_RETURN(
+        nmea_, NmeaFeed::Adopt(*loop_, std::move(inherited_nmea_), "passed by systemd"));
+    Log(LogLevel::kInfo, "NMEA feed on the socket systemd passed (rttlocd-nmea.socket)");
+  }
+  const bool same = nmea_ && (nmea_->adopted() || nmea_->path() == settings.nmea_socket);
+  if (nmea_ && nmea_->adopted() && !settings.nmea_socket.empty()) {
+    Log(LogLevel::kWarning, "[Daemon] NmeaSocket=%s is not used: systemd passed the NMEA socket",
+        settings.nmea_socket.c_str());
+  }
   if (!same) {
     nmea_.reset();
     if (settings.nmea_socket.empty()) return core::Ok();
-    RTTLOC_ASSIGN_OR_RETURN(
-        nmea_, NmeaFeed::Create(*loop_, settings.nmea_socket, settings.nmea_socket_group));
-    Log(LogLevel::kInfo, "NMEA feed on %s (mode 0660%s%s)", settings.nmea_socket.c_str(),
-        settings.nmea_socket_group.empty() ? "" : ", group ", settings.nmea_socket_group.c_str());
+    RTTLOC_ASSIGN_OR_RETURN(nmea_, NmeaFeed::Create(*loop_, settings.nmea_socket));
+    Log(LogLevel::kInfo, "NMEA feed on %s (mode 0660)", settings.nmea_socket.c_str());
   }
   if (engine_ && !engine_->pipeline->site().georef) {
     Log(LogLevel::kWarning,

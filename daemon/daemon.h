@@ -82,8 +82,9 @@ class Daemon {
   // No radio here (`why`): no engine, the configured site's name kept for SiteName.
   core::Result<void> BecomeUnavailable(const core::Error& why, const Config& config);
   core::Result<void> SetUpBus();
-  // Opens the NMEA feed of [Daemon] NmeaSocket (or closes it when the key is empty) unless the
-  // running one already is that; warns when the site has no georef to give it positions.
+  // Opens the NMEA feed on the socket systemd passed (rttlocd-nmea.socket), else on [Daemon]
+  // NmeaSocket (or closes it when the key is empty) unless the running one already is that; warns
+  // when the site has no georef to give it positions.
   core::Result<void> OpenNmeaFeed();
   double NowS() const;
   uint64_t RealtimeUsec(double backend_s) const;
@@ -110,6 +111,7 @@ class Daemon {
   sd::SdBusPtr bus_;
   std::unique_ptr<sd::LocatorService> service_;
   std::unique_ptr<NmeaFeed> nmea_;
+  UniqueFd inherited_nmea_;  // the NMEA socket systemd passed, until the feed adopts it
   sd::Timer wake_;
   std::map<int, sd::IoWatch> io_watches_;
   sd::SignalWatch sigterm_, sigint_, sighup_;

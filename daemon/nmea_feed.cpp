@@ -1,6 +1,6 @@
 #include "daemon/nmea_feed.h"
 
-#include <grp.h>
+#include <fcntl.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -10,6 +10,7 @@
 #include <cstring>
 #include <vector>
 
+#include <systemd/sd-daemon.h>
 #include <systemd/sd-event.h>
 
 #include "systemd/log.h"
@@ -22,26 +23,11 @@ using core::Result;
 using sd::Log;
 using sd::LogLevel;
 
-namespace {
-
-Result<gid_t> GroupId(const std::string& name) {
-  std::vector<char> buffer(16384);
-  group entry{};
-  group* found = nullptr;
-  const int r = getgrnam_r(name.c_str(), &entry, buffer.data(), buffer.size(), &found);
-  if (r != 0) return SysError("group " + name, r);
-  if (found == nullptr) return MakeError(ErrorCode::kNotFound, "no group named " + name);
-  return found->gr_gid;
-}
-
-}  // namespace
-
-NmeaFeed::NmeaFeed(sd::EventLoop& loop, std::filesystem::path path, std::string group)
-    : loop_(loop), path_(std::move(path)), group_(std::move(group)) {}
+NmeaFeed::NmeaFeed(sd::EventLoop& loop, std::filesystem::path path)
+    : loop_(loop), path_(std::move(path)) {}
 
 Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Create(sd::EventLoop& loop,
-                                                   const std::filesystem::path& path,
-                                                   const std::string& group) {
+                                                   const std::filesystem::path& path) {
   const std::string name = path.string();
   if (!path.is_absolute()) {
     return MakeError(ErrorCode::kInvalidArgument,
@@ -55,12 +41,6 @@ Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Create(sd::EventLoop& loop,
                          std::to_string(sizeof address.sun_path - 1) + " bytes)");
   }
   std::memcpy(address.sun_path, name.c_str(), name.size() + 1);
-  std::optional<gid_t> gid;
-  if (!group.empty()) {
-    Result<gid_t> found = GroupId(group);
-    if (!found) return core::Wrap(found.error(), "NMEA socket " + name);
-    gid = *found;
-  }
   // A socket left by a crash is ours to replace; a file of any other kind is not.
   struct stat existing {};
   if (::lstat(name.c_str(), &existing) == 0) {
@@ -71,7 +51,7 @@ Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Create(sd::EventLoop& loop,
     if (::unlink(name.c_str()) != 0) return SysError("NMEA socket " + name + ": unlink", errno);
   }
 
-  std::unique_ptr<NmeaFeed> feed(new NmeaFeed(loop, path, group));
+  std::unique_ptr<NmeaFeed> feed(new NmeaFeed(loop, path));
   feed->listener_ = UniqueFd(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
   const int fd = feed->listener_.get();
   if (fd < 0) return SysError("NMEA socket: socket", errno);
@@ -85,16 +65,32 @@ Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Create(sd::EventLoop& loop,
   }
   // Connecting takes write permission on the file: the position is for the owner and the group.
   if (::chmod(name.c_str(), 0660) != 0) return SysError("NMEA socket " + name + ": chmod", errno);
-  if (gid && ::chown(name.c_str(), static_cast<uid_t>(-1), *gid) != 0) {
-    return SysError("NMEA socket " + name + ": cannot give it to group " + group +
-                        " (is rttlocd's user a member? SupplementaryGroups=" + group + ")",
-                    errno);
-  }
   if (::listen(fd, 8) != 0) return SysError("NMEA socket " + name + ": listen", errno);
-  NmeaFeed* self = feed.get();
-  RTTLOC_ASSIGN_OR_RETURN(feed->listener_watch_,
-                          loop.AddIo(fd, EPOLLIN, [self](uint32_t) { self->Accept(); }));
+  RTTLOC_RETURN_IF_ERROR(feed->Watch());
   return feed;
+}
+
+Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Adopt(sd::EventLoop& loop, UniqueFd listener,
+                                                  const std::string& name) {
+  if (sd_is_socket_unix(listener.get(), SOCK_STREAM, 1, nullptr, 0) <= 0) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "NMEA socket " + name + ": not a listening Unix stream socket");
+  }
+  const int flags = ::fcntl(listener.get(), F_GETFL);
+  if (flags < 0 || ::fcntl(listener.get(), F_SETFL, flags | O_NONBLOCK) != 0) {
+    return SysError("NMEA socket " + name + ": fcntl", errno);
+  }
+  std::unique_ptr<NmeaFeed> feed(new NmeaFeed(loop, name));
+  feed->listener_ = std::move(listener);
+  feed->adopted_ = true;
+  RTTLOC_RETURN_IF_ERROR(feed->Watch());
+  return feed;
+}
+
+Result<void> NmeaFeed::Watch() {
+  RTTLOC_ASSIGN_OR_RETURN(listener_watch_,
+                          loop_.AddIo(listener_.get(), EPOLLIN, [this](uint32_t) { Accept(); }));
+  return core::Ok();
 }
 
 NmeaFeed::~NmeaFeed() {

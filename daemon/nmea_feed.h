@@ -25,12 +25,17 @@ inline constexpr size_t kMostNmeaClients = 16;
 
 class NmeaFeed {
  public:
-  // Listens on `path` (absolute; its folder must exist), mode 0660, owned by `group` when given
-  // (rttlocd's user must be a member: SupplementaryGroups=) or else by rttlocd's own group. A
-  // socket left at `path` by a crash is replaced; any other file there is an error.
+  // Listens on `path` (absolute; its folder must exist), mode 0660 in rttlocd's group. A socket
+  // left at `path` by a crash is replaced; any other file there is an error. (Giving the socket
+  // to another group takes chown, which rttlocd.service's system call filter forbids: that is
+  // what rttlocd-nmea.socket and Adopt are for.)
   static core::Result<std::unique_ptr<NmeaFeed>> Create(sd::EventLoop& loop,
-                                                        const std::filesystem::path& path,
-                                                        const std::string& group);
+                                                        const std::filesystem::path& path);
+  // Serves on a listening Unix stream socket made by someone else (systemd's
+  // rttlocd-nmea.socket, passed as "nmea"), which it owns from now on but whose file it leaves.
+  // `name` is what the log calls it.
+  static core::Result<std::unique_ptr<NmeaFeed>> Adopt(sd::EventLoop& loop, UniqueFd listener,
+                                                       const std::string& name);
   ~NmeaFeed();  // closes the clients and removes the socket file
   NmeaFeed(const NmeaFeed&) = delete;
   NmeaFeed& operator=(const NmeaFeed&) = delete;
@@ -39,25 +44,26 @@ class NmeaFeed {
   void Publish(const NmeaFix& fix);
   size_t clients() const { return clients_.size(); }
   const std::filesystem::path& path() const { return path_; }
-  const std::string& group() const { return group_; }
+  bool adopted() const { return adopted_; }
 
  private:
   struct Client {
     UniqueFd fd;
     sd::IoWatch watch;  // destroyed before the fd is closed
   };
-  NmeaFeed(sd::EventLoop& loop, std::filesystem::path path, std::string group);
+  NmeaFeed(sd::EventLoop& loop, std::filesystem::path path);
+  core::Result<void> Watch();
   void Accept();
   void Drop(std::list<Client>::iterator client, const char* why);
 
   sd::EventLoop& loop_;
   std::filesystem::path path_;
-  std::string group_;
   UniqueFd listener_;
   sd::IoWatch listener_watch_;
   std::list<Client> clients_;
   std::list<Client> dropped_;  // until their watches are surely not running
-  dev_t device_ = 0;           // of the socket file, so that the destructor removes only its own
+  bool adopted_ = false;
+  dev_t device_ = 0;  // of the socket file, so that the destructor removes only its own
   ino_t inode_ = 0;
 };
 

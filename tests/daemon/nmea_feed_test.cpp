@@ -1,6 +1,5 @@
 #include "daemon/nmea_feed.h"
 
-#include <grp.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -63,7 +62,7 @@ class NmeaFeedTest : public ::testing::Test {
 };
 
 TEST_F(NmeaFeedTest, EveryClientGetsEachFixWhole) {
-  auto feed = NmeaFeed::Create(*loop_, path_, "");
+  auto feed = NmeaFeed::Create(*loop_, path_);
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
   struct stat info {};
   ASSERT_EQ(::stat(path_.c_str(), &info), 0);
@@ -85,7 +84,7 @@ TEST_F(NmeaFeedTest, EveryClientGetsEachFixWhole) {
 }
 
 TEST_F(NmeaFeedTest, AClientThatLeavesOrSpeaksIsHandled) {
-  auto feed = NmeaFeed::Create(*loop_, path_, "");
+  auto feed = NmeaFeed::Create(*loop_, path_);
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
   UniqueFd talker = Connect();
   {
@@ -102,7 +101,7 @@ TEST_F(NmeaFeedTest, AClientThatLeavesOrSpeaksIsHandled) {
 }
 
 TEST_F(NmeaFeedTest, AClientThatDoesNotReadIsDroppedNotWaitedFor) {
-  auto feed = NmeaFeed::Create(*loop_, path_, "");
+  auto feed = NmeaFeed::Create(*loop_, path_);
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
   UniqueFd sleeper = Connect(), reader = Connect();
   Spin();
@@ -136,7 +135,7 @@ TEST_F(NmeaFeedTest, AClientThatDoesNotReadIsDroppedNotWaitedFor) {
 }
 
 TEST_F(NmeaFeedTest, AtMostSixteenClients) {
-  auto feed = NmeaFeed::Create(*loop_, path_, "");
+  auto feed = NmeaFeed::Create(*loop_, path_);
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
   std::vector<UniqueFd> clients;
   for (size_t i = 0; i <= kMostNmeaClients; ++i) {
@@ -156,7 +155,7 @@ TEST_F(NmeaFeedTest, AStaleSocketIsReplacedAndAnyOtherFileRefused) {
     ASSERT_EQ(::bind(stale.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
   }  // closed, its file left behind as a crash would
   ASSERT_TRUE(fs::exists(path_));
-  auto feed = NmeaFeed::Create(*loop_, path_, "");
+  auto feed = NmeaFeed::Create(*loop_, path_);
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
   UniqueFd client = Connect();
   Spin();
@@ -165,44 +164,52 @@ TEST_F(NmeaFeedTest, AStaleSocketIsReplacedAndAnyOtherFileRefused) {
 
   const fs::path regular = temp_.path() / "notes.txt";
   std::ofstream(regular) << "keep me\n";
-  auto refused = NmeaFeed::Create(*loop_, regular, "");
+  auto refused = NmeaFeed::Create(*loop_, regular);
   ASSERT_FALSE(refused.has_value());
   EXPECT_EQ(refused.error().message,
             "NMEA socket " + regular.string() + ": a file that is not a socket is there");
   EXPECT_EQ(fs::file_size(regular), 8u);
 }
 
-TEST_F(NmeaFeedTest, BadPathsAndGroupsSayWhatIsWrong) {
-  auto relative = NmeaFeed::Create(*loop_, "nmea.sock", "");
+TEST_F(NmeaFeedTest, BadPathsSayWhatIsWrong) {
+  auto relative = NmeaFeed::Create(*loop_, "nmea.sock");
   ASSERT_FALSE(relative.has_value());
   EXPECT_EQ(relative.error().message, "NMEA socket nmea.sock: want an absolute path");
 
-  auto too_long = NmeaFeed::Create(*loop_, "/run/" + std::string(120, 'x'), "");
+  auto too_long = NmeaFeed::Create(*loop_, "/run/" + std::string(120, 'x'));
   ASSERT_FALSE(too_long.has_value());
   EXPECT_NE(too_long.error().message.find("longer than a Unix socket path may be (107 bytes)"),
             std::string::npos)
       << too_long.error().message;
 
-  auto no_folder = NmeaFeed::Create(*loop_, temp_.path() / "missing" / "nmea.sock", "");
+  auto no_folder = NmeaFeed::Create(*loop_, temp_.path() / "missing" / "nmea.sock");
   ASSERT_FALSE(no_folder.has_value());
   EXPECT_NE(no_folder.error().message.find(": bind: No such file or directory"), std::string::npos)
       << no_folder.error().message;
-
-  auto no_group = NmeaFeed::Create(*loop_, path_, "no-such-group-rttloc");
-  ASSERT_FALSE(no_group.has_value());
-  EXPECT_EQ(no_group.error().message,
-            "NMEA socket " + path_.string() + ": no group named no-such-group-rttloc");
-  EXPECT_FALSE(fs::exists(path_));
 }
 
-TEST_F(NmeaFeedTest, TheSocketGoesToTheGroupAsked) {
-  const group* own = ::getgrgid(::getgid());
-  ASSERT_NE(own, nullptr);
-  auto feed = NmeaFeed::Create(*loop_, path_, own->gr_name);
+TEST_F(NmeaFeedTest, ASocketMadeElsewhereIsServedAndItsFileLeft) {
+  UniqueFd listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::strncpy(address.sun_path, path_.c_str(), sizeof address.sun_path - 1);
+  ASSERT_EQ(::bind(listener.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+  UniqueFd unlistened(::dup(listener.get()));
+  auto refused = NmeaFeed::Adopt(*loop_, std::move(unlistened), "fd 3");
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().message, "NMEA socket fd 3: not a listening Unix stream socket");
+
+  ASSERT_EQ(::listen(listener.get(), 4), 0);
+  auto feed = NmeaFeed::Adopt(*loop_, std::move(listener), "passed by systemd");
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
-  struct stat info {};
-  ASSERT_EQ(::stat(path_.c_str(), &info), 0);
-  EXPECT_EQ(info.st_gid, ::getgid());
+  EXPECT_TRUE((*feed)->adopted());
+  UniqueFd client = Connect();
+  Spin();
+  (*feed)->Publish(SomeFix(3.0));
+  const std::string want = FormatNmeaEpoch(SomeFix(3.0));
+  EXPECT_EQ(ReadSome(client.get(), want.size()), want);
+  feed->reset();
+  EXPECT_TRUE(fs::exists(path_));
 }
 
 }  // namespace

@@ -34,6 +34,7 @@ class InstallTest(unittest.TestCase):
         if result.returncode != 0:
             raise AssertionError(result.stdout + result.stderr)
         cls.unit = os.path.join(cls.dest, relative(PREFIX), "lib/systemd/system/rttlocd.service")
+        cls.nmea_socket = os.path.join(os.path.dirname(cls.unit), "rttlocd-nmea.socket")
 
     @classmethod
     def tearDownClass(cls):
@@ -46,7 +47,8 @@ class InstallTest(unittest.TestCase):
         self.assertEqual(SBINDIR, "/usr/sbin")
         self.assertEqual(SYSCONFDIR, "/etc")
         for path in ["usr/sbin/rttlocd", "usr/bin/rttlocctl", "usr/bin/rttloc",
-                     "usr/lib/systemd/system/rttlocd.service", "usr/lib/sysusers.d/rttloc.conf",
+                     "usr/lib/systemd/system/rttlocd.service",
+                     "usr/lib/systemd/system/rttlocd-nmea.socket", "usr/lib/sysusers.d/rttloc.conf",
                      "usr/share/dbus-1/system.d/org.rttloc.Locator1.conf",
                      "usr/share/dbus-1/system-services/org.rttloc.Locator1.service",
                      "usr/share/dbus-1/interfaces/org.rttloc.Locator1.xml",
@@ -93,7 +95,7 @@ class InstallTest(unittest.TestCase):
         # verify checks that ExecStart= exists, and the unit names SBINDIR/rttlocd as installed.
         # Unless this machine has it, a private mount namespace shows the installed SBINDIR there
         # (the machine's files stay untouched; --root would also hide sysinit.target and /bin/kill).
-        verify = ["systemd-analyze", "verify", self.unit]
+        verify = ["systemd-analyze", "verify", self.unit, self.nmea_socket]
         if not os.path.isfile(SBINDIR + "/rttlocd"):
             if os.geteuid() != 0 or not os.path.isdir(SBINDIR) or \
                     harness.run(["unshare", "--mount", "true"]).returncode != 0:
@@ -105,6 +107,14 @@ class InstallTest(unittest.TestCase):
         result = harness.run(verify, timeout=60)
         self.assertEqual(result.returncode, 0, result.stderr)
         self.assertEqual(result.stderr.strip(), "")
+
+    def test_the_nmea_socket_is_passed_to_rttlocd_as_nmea(self):
+        socket_unit = harness.read_text(self.nmea_socket)
+        for line in ["Service=rttlocd.service", "FileDescriptorName=nmea", "SocketMode=0660",
+                     "SocketGroup=geoclue", "ListenStream=/run/rttloc-nmea.sock"]:
+            self.assertIn("\n" + line + "\n", socket_unit)
+        for doc in re.search(r"(?m)^Documentation=(.*)$", socket_unit).group(1).split():
+            self.assertTrue(os.path.isfile(os.path.join(self.dest, relative(doc[7:]))), doc)
 
     def test_systemd_analyze_security_rates_2_or_better(self):
         result = harness.run(["systemd-analyze", "security", "--offline=yes", self.unit], timeout=60)

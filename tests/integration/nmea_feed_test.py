@@ -8,9 +8,11 @@ import functools
 import json
 import os
 import shutil
+import shutil as shell_tools
 import signal
 import socket
 import stat
+import subprocess
 import sys
 import tempfile
 import time
@@ -120,6 +122,43 @@ class NmeaFeedTest(unittest.TestCase):
             self.assertLess(time.monotonic(), deadline, self.daemon.read_log())
             time.sleep(0.05)
         self.assertFalse(os.path.exists(moved))
+
+
+class SocketActivationTest(unittest.TestCase):
+    """systemd's way (etc/rttlocd-nmea.socket): the socket is made by the service manager and
+    passed as "nmea"; systemd-socket-activate passes it the same way (LISTEN_FDS, LISTEN_FDNAMES)
+    and starts rttlocd at the first connection."""
+
+    def test_rttlocd_serves_the_socket_systemd_passes(self):
+        activate = shell_tools.which("systemd-socket-activate")
+        if activate is None:
+            self.skipTest("no systemd-socket-activate")
+        work = tempfile.mkdtemp(prefix="rttloc-nmea-activate-")
+        self.addCleanup(shutil.rmtree, work, True)
+        path = os.path.join(work, "nmea.sock")
+        conf = os.path.join(work, "rttlocd.conf")
+        with open(conf, "w") as f:
+            f.write("[Daemon]\nBackend=sim\n")
+        bus = harness.Bus("session")
+        self.addCleanup(bus.close)
+        log_path = os.path.join(work, "rttlocd.log")
+        with open(log_path, "w") as log:
+            proc = harness.spawn([activate, "-l", path, "--fdname=nmea", harness.RTTLOCD,
+                                  "--config", conf, "--bus", bus.address],
+                                 stdout=log, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + 20
+        while not os.path.exists(path):
+            self.assertIsNone(proc.poll(), "systemd-socket-activate exited")
+            self.assertLess(time.monotonic(), deadline, "no socket")
+            time.sleep(0.05)
+        lines = read_sentences(path, 2)  # the first connection starts rttlocd
+        code = harness.stop(proc)
+        with open(log_path) as f:
+            text = f.read()
+        self.assertEqual(code, 0, text)
+        self.assertIn("NMEA feed on the socket systemd passed (rttlocd-nmea.socket)", text)
+        self.assertGreaterEqual([line[3:6] for line in lines].count("RMC"), 2, text)
+        self.assertTrue(os.path.exists(path))  # the socket is the service manager's, not ours
 
 
 if __name__ == "__main__":
