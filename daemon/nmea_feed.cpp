@@ -41,12 +41,20 @@ Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Create(sd::EventLoop& loop,
                          std::to_string(sizeof address.sun_path - 1) + " bytes)");
   }
   std::memcpy(address.sun_path, name.c_str(), name.size() + 1);
-  // A socket left by a crash is ours to replace; a file of any other kind is not.
+  // A socket left by a crash is ours to replace; one that something listens on, or a file of
+  // any other kind, is not.
   struct stat existing {};
   if (::lstat(name.c_str(), &existing) == 0) {
     if (!S_ISSOCK(existing.st_mode)) {
       return MakeError(ErrorCode::kInvalidArgument,
                        "NMEA socket " + name + ": a file that is not a socket is there");
+    }
+    UniqueFd probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+    if (probe.get() >= 0 &&
+        (::connect(probe.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0 ||
+         errno == EAGAIN)) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "NMEA socket " + name + ": another process listens there");
     }
     if (::unlink(name.c_str()) != 0) return SysError("NMEA socket " + name + ": unlink", errno);
   }
@@ -109,10 +117,15 @@ void NmeaFeed::Accept() {
   for (;;) {
     UniqueFd fd(::accept4(listener_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
     if (fd.get() < 0) {
-      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR && errno != ECONNABORTED) {
-        Log(LogLevel::kWarning, "NMEA socket %s: accept: %s", path_.c_str(), std::strerror(errno));
-      }
-      if (errno == EINTR || errno == ECONNABORTED) continue;
+      const int error = errno;
+      if (error == EINTR || error == ECONNABORTED) continue;
+      if (error == EAGAIN || error == EWOULDBLOCK) return;
+      // Out of descriptors or memory the connection stays pending, and a level-triggered watch
+      // would call again at once: the listener rests until the next fix.
+      Log(LogLevel::kWarning, "NMEA socket %s: accept: %s; not accepting until the next fix",
+          path_.c_str(), std::strerror(error));
+      (void)sd_event_source_set_enabled(listener_watch_.get(), SD_EVENT_OFF);
+      listener_resting_ = true;
       return;
     }
     if (clients_.size() >= kMostNmeaClients) {
@@ -159,6 +172,10 @@ void NmeaFeed::Drop(std::list<Client>::iterator client, const char* why) {
 
 void NmeaFeed::Publish(const NmeaFix& fix) {
   dropped_.clear();
+  if (listener_resting_) {
+    listener_resting_ = false;
+    (void)sd_event_source_set_enabled(listener_watch_.get(), SD_EVENT_ON);
+  }
   if (clients_.empty()) return;
   const std::string sentences = FormatNmeaEpoch(fix);
   for (auto client = clients_.begin(); client != clients_.end();) {

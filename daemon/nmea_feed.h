@@ -26,7 +26,8 @@ inline constexpr size_t kMostNmeaClients = 16;
 class NmeaFeed {
  public:
   // Listens on `path` (absolute; its folder must exist), mode 0660 in rttlocd's group. A socket
-  // left at `path` by a crash is replaced; any other file there is an error. (Giving the socket
+  // left at `path` by a crash is replaced; one that another process listens on, or any other
+  // file there, is an error. (Giving the socket
   // to another group takes chown, which rttlocd.service's system call filter forbids: that is
   // what rttlocd-nmea.socket and Adopt are for.)
   static core::Result<std::unique_ptr<NmeaFeed>> Create(sd::EventLoop& loop,
@@ -63,6 +64,7 @@ class NmeaFeed {
   std::list<Client> clients_;
   std::list<Client> dropped_;  // until their watches are surely not running
   bool adopted_ = false;
+  bool listener_resting_ = false;  // accept ran out of descriptors: off until the next Publish
   dev_t device_ = 0;  // of the socket file, so that the destructor removes only its own
   ino_t inode_ = 0;
 };

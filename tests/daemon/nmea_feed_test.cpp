@@ -1,6 +1,7 @@
 #include "daemon/nmea_feed.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -26,6 +27,22 @@ NmeaFix SomeFix(double latitude_deg) {
   return fix;
 }
 
+sockaddr_un AddressOf(const fs::path& path) {
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::strncpy(address.sun_path, path.c_str(), sizeof address.sun_path - 1);
+  return address;
+}
+
+// A Unix stream socket bound at `path`, not listening.
+UniqueFd Bound(const fs::path& path) {
+  UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  const sockaddr_un address = AddressOf(path);
+  EXPECT_EQ(::bind(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address), 0)
+      << std::strerror(errno);
+  return fd;
+}
+
 class NmeaFeedTest : public ::testing::Test {
  protected:
   void SetUp() override { loop_ = std::move(sd::EventLoop::Create().value()); }
@@ -33,9 +50,7 @@ class NmeaFeedTest : public ::testing::Test {
   // A connected client (blocking reads with a timeout, so a test cannot hang).
   UniqueFd Connect() const {
     UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::strncpy(address.sun_path, path_.c_str(), sizeof address.sun_path - 1);
+    const sockaddr_un address = AddressOf(path_);
     EXPECT_EQ(::connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address), 0)
         << std::strerror(errno);
     timeval timeout{5, 0};
@@ -134,6 +149,26 @@ TEST_F(NmeaFeedTest, AClientThatDoesNotReadIsDroppedNotWaitedFor) {
   EXPECT_FALSE(received.empty());
 }
 
+TEST_F(NmeaFeedTest, OutOfDescriptorsTheListenerRestsUntilTheNextFix) {
+  auto feed = NmeaFeed::Create(*loop_, path_);
+  ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
+  UniqueFd client = Connect();  // waits in the backlog
+  const int lowest_free = ::dup(0);
+  ::close(lowest_free);
+  rlimit saved{};
+  ASSERT_EQ(::getrlimit(RLIMIT_NOFILE, &saved), 0);
+  rlimit none_left = saved;
+  none_left.rlim_cur = static_cast<rlim_t>(lowest_free);
+  ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &none_left), 0);
+  for (int i = 0; i < 5; ++i) (void)loop_->RunOnce(10'000);  // accept: EMFILE
+  ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &saved), 0);
+  Spin();
+  EXPECT_EQ((*feed)->clients(), 0u);  // resting, not retrying in a loop
+  (*feed)->Publish(SomeFix(1.0));     // the next fix wakes it
+  Spin();
+  EXPECT_EQ((*feed)->clients(), 1u);
+}
+
 TEST_F(NmeaFeedTest, AtMostSixteenClients) {
   auto feed = NmeaFeed::Create(*loop_, path_);
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
@@ -146,14 +181,8 @@ TEST_F(NmeaFeedTest, AtMostSixteenClients) {
   EXPECT_EQ(ReadSome(clients.back().get(), 1), "");  // the one too many is closed
 }
 
-TEST_F(NmeaFeedTest, AStaleSocketIsReplacedAndAnyOtherFileRefused) {
-  {
-    UniqueFd stale(::socket(AF_UNIX, SOCK_STREAM, 0));
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::strncpy(address.sun_path, path_.c_str(), sizeof address.sun_path - 1);
-    ASSERT_EQ(::bind(stale.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
-  }  // closed, its file left behind as a crash would
+TEST_F(NmeaFeedTest, AStaleSocketIsReplacedAndALiveOneOrAnyOtherFileRefused) {
+  Bound(path_);  // closed at once, its file left behind as a crash would
   ASSERT_TRUE(fs::exists(path_));
   auto feed = NmeaFeed::Create(*loop_, path_);
   ASSERT_TRUE(feed.has_value()) << feed.error().ToString();
@@ -161,6 +190,16 @@ TEST_F(NmeaFeedTest, AStaleSocketIsReplacedAndAnyOtherFileRefused) {
   Spin();
   EXPECT_EQ((*feed)->clients(), 1u);
   feed->reset();
+
+  UniqueFd live = Bound(path_);
+  ASSERT_EQ(::listen(live.get(), 1), 0);
+  auto taken = NmeaFeed::Create(*loop_, path_);
+  ASSERT_FALSE(taken.has_value());
+  EXPECT_EQ(taken.error().message,
+            "NMEA socket " + path_.string() + ": another process listens there");
+  EXPECT_TRUE(fs::exists(path_));
+  live = UniqueFd();
+  ::unlink(path_.c_str());
 
   const fs::path regular = temp_.path() / "notes.txt";
   std::ofstream(regular) << "keep me\n";
@@ -189,11 +228,7 @@ TEST_F(NmeaFeedTest, BadPathsSayWhatIsWrong) {
 }
 
 TEST_F(NmeaFeedTest, ASocketMadeElsewhereIsServedAndItsFileLeft) {
-  UniqueFd listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::strncpy(address.sun_path, path_.c_str(), sizeof address.sun_path - 1);
-  ASSERT_EQ(::bind(listener.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+  UniqueFd listener = Bound(path_);
   UniqueFd unlistened(::dup(listener.get()));
   auto refused = NmeaFeed::Adopt(*loop_, std::move(unlistened), "fd 3");
   ASSERT_FALSE(refused.has_value());
