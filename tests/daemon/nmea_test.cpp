@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <vector>
+
 namespace rttloc::daemon {
 namespace {
 
@@ -61,6 +66,64 @@ TEST(NmeaTest, HdopNeverClaimsMoreThanTheRadiusInGeoCluesReading) {
   }
   EXPECT_EQ(geoclue_m(NmeaHdop(2.5)), 3.0);
   EXPECT_EQ(geoclue_m(NmeaHdop(0.8)), 1.0);
+}
+
+// "ddmm.mmmmm" and its hemisphere back to degrees.
+double Degrees(const std::string& field, const std::string& hemisphere) {
+  const size_t dot = field.find('.');
+  const double value = std::stod(field.substr(0, dot - 2)) + std::stod(field.substr(dot - 2)) / 60;
+  return hemisphere == "S" || hemisphere == "W" ? -value : value;
+}
+
+std::vector<std::string> Fields(const std::string& sentence) {
+  std::vector<std::string> fields;
+  std::stringstream stream(sentence.substr(1, sentence.find('*') - 1));
+  std::string field;
+  while (std::getline(stream, field, ',')) fields.push_back(field);
+  if (sentence[sentence.find('*') - 1] == ',') fields.push_back("");
+  return fields;
+}
+
+TEST(NmeaTest, AnyFixReadsBackAsItWasWritten) {
+  std::mt19937_64 rng(20261224);
+  std::uniform_real_distribution<double> latitude(-89.999, 89.999), longitude(-179.999, 179.999);
+  std::uniform_real_distribution<double> accuracy(0.05, 400.0);
+  for (int i = 0; i < 2000; ++i) {
+    NmeaFix fix;
+    fix.utc_usec = 1798108245'120000 + rng() % 4'000'000'000'000ull;
+    fix.latitude_deg = latitude(rng);
+    fix.longitude_deg = longitude(rng);
+    fix.accuracy_m = accuracy(rng);
+    fix.used_aps = static_cast<uint32_t>(rng() % 40);
+    if (i % 2 == 0) fix.altitude_m = accuracy(rng) - 100.0;
+    std::stringstream epoch(FormatNmeaEpoch(fix));
+    std::vector<std::string> sentences;
+    for (std::string line; std::getline(epoch, line);) {
+      ASSERT_EQ(line.back(), '\r');
+      line.pop_back();
+      ASSERT_LE(line.size(), 82u) << line;  // NMEA 0183's longest sentence
+      const size_t star = line.find('*');
+      ASSERT_EQ(line.substr(star + 1), NmeaChecksum(line.substr(1, star - 1))) << line;
+      sentences.push_back(line);
+    }
+    ASSERT_EQ(sentences.size(), 3u);
+    const std::vector<std::string> gga = Fields(sentences[0]), rmc = Fields(sentences[2]);
+    ASSERT_EQ(gga.size(), 15u) << sentences[0];
+    ASSERT_EQ(rmc.size(), 13u) << sentences[2];
+    for (const auto& fields : {gga, rmc}) {
+      const size_t at = fields == gga ? 2 : 3;
+      EXPECT_NEAR(Degrees(fields[at], fields[at + 1]), fix.latitude_deg, 1e-6) << sentences[0];
+      EXPECT_NEAR(Degrees(fields[at + 2], fields[at + 3]), fix.longitude_deg, 1e-6);
+    }
+    EXPECT_EQ(gga[1], rmc[1]);
+    EXPECT_EQ(std::stoi(gga[7]), static_cast<int>(fix.used_aps));
+    EXPECT_DOUBLE_EQ(std::stod(gga[8]), NmeaHdop(fix.accuracy_m));
+    if (fix.altitude_m) {
+      EXPECT_NEAR(std::stod(gga[9]), *fix.altitude_m, 0.005);
+    } else {
+      EXPECT_EQ(gga[9], "");
+    }
+  }
 }
 
 TEST(NmeaTest, ChecksumIsTheXorOfTheBody) {
