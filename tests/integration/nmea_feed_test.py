@@ -8,7 +8,6 @@ import functools
 import json
 import os
 import shutil
-import shutil as shell_tools
 import signal
 import socket
 import stat
@@ -130,7 +129,7 @@ class SocketActivationTest(unittest.TestCase):
     and starts rttlocd at the first connection."""
 
     def test_rttlocd_serves_the_socket_systemd_passes(self):
-        activate = shell_tools.which("systemd-socket-activate")
+        activate = shutil.which("systemd-socket-activate")
         if activate is None:
             self.skipTest("no systemd-socket-activate")
         work = tempfile.mkdtemp(prefix="rttloc-nmea-activate-")
