@@ -279,7 +279,8 @@ Result<void> Daemon::OpenNmeaFeed() {
   if (inherited_nmea_.get() >= 0) {
     RTTLOC_ASSIGN_OR_RETURN(
         nmea_, NmeaFeed::Adopt(*loop_, std::move(inherited_nmea_), "passed by systemd"));
-    Log(LogLevel::kInfo, "NMEA feed on the socket systemd passed (rttlocd-nmea.socket)");
+    Log(LogLevel::kInfo, "NMEA feed on the socket systemd passed (rttlocd-nmea.socket): %s",
+        nmea_->path().c_str());
   }
   const bool same = nmea_ && (nmea_->adopted() || nmea_->path() == settings.nmea_socket);
   if (nmea_ && nmea_->adopted() && !settings.nmea_socket.empty()) {
@@ -457,6 +458,10 @@ sd::ManagerInfo Daemon::ManagerState(double host_now_s) const {
   sd::ManagerInfo info;
   info.backend = config_.daemon.backend;
   info.site_name = site_name_;
+  if (nmea_) {
+    info.nmea_socket = nmea_->path().string();
+    info.nmea_clients = static_cast<uint32_t>(nmea_->clients());
+  }
   if (!engine_) {
     info.state = unavailable_state_;
     info.state_reason = unavailable_;

@@ -7,6 +7,7 @@
 #include <sys/un.h>
 
 #include <cerrno>
+#include <cstddef>
 #include <cstring>
 #include <vector>
 
@@ -88,7 +89,15 @@ Result<std::unique_ptr<NmeaFeed>> NmeaFeed::Adopt(sd::EventLoop& loop, UniqueFd 
   if (flags < 0 || ::fcntl(listener.get(), F_SETFL, flags | O_NONBLOCK) != 0) {
     return SysError("NMEA socket " + name + ": fcntl", errno);
   }
-  std::unique_ptr<NmeaFeed> feed(new NmeaFeed(loop, name));
+  // Its path, for the Manager's NmeaSocket; `name` if it has none.
+  sockaddr_un address{};
+  socklen_t length = sizeof address;
+  std::string path = name;
+  if (::getsockname(listener.get(), reinterpret_cast<sockaddr*>(&address), &length) == 0 &&
+      length > offsetof(sockaddr_un, sun_path) && address.sun_path[0] != '\0') {
+    path.assign(address.sun_path, strnlen(address.sun_path, sizeof address.sun_path));
+  }
+  std::unique_ptr<NmeaFeed> feed(new NmeaFeed(loop, path));
   feed->listener_ = std::move(listener);
   feed->adopted_ = true;
   RTTLOC_RETURN_IF_ERROR(feed->Watch());

@@ -34,7 +34,7 @@ class NmeaFeed {
                                                         const std::filesystem::path& path);
   // Serves on a listening Unix stream socket made by someone else (systemd's
   // rttlocd-nmea.socket, passed as "nmea"), which it owns from now on but whose file it leaves.
-  // `name` is what the log calls it.
+  // Its path() is the socket's, or `name` for one without a path.
   static core::Result<std::unique_ptr<NmeaFeed>> Adopt(sd::EventLoop& loop, UniqueFd listener,
                                                        const std::string& name);
   ~NmeaFeed();  // closes the clients and removes the socket file

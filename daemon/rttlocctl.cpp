@@ -282,6 +282,10 @@ int Status() {
   if (Number(manager, "ScanLevelsOnly", 0)) {
     std::printf("  Ranging:  none: positions come from scan levels alone, coarsely\n");
   }
+  if (const std::string nmea = Text(manager, "NmeaSocket"); !nmea.empty()) {
+    const auto clients = static_cast<int>(Number(manager, "NmeaClients", 0));
+    std::printf("  NMEA:     %s, %d client%s\n", nmea.c_str(), clients, clients == 1 ? "" : "s");
+  }
   const auto objects = ManagedObjects(bus.get());
   std::map<std::string, int> states;
   int devices = 0;

@@ -166,6 +166,10 @@ struct LocatorService::Access {
       if (name == "ScanLevelsOnly") {
         return sd_bus_message_append(reply, "b", static_cast<int>(s.manager_.scan_levels_only));
       }
+      if (name == "NmeaSocket") {
+        return sd_bus_message_append(reply, "s", s.manager_.nmea_socket.c_str());
+      }
+      if (name == "NmeaClients") return sd_bus_message_append(reply, "u", s.manager_.nmea_clients);
       return sd_bus_error_setf(error, kErrorInvalidArgs, "no property %s", property);
     });
   }
@@ -438,6 +442,8 @@ const sd_bus_vtable kManagerVtable[] = {
     SD_BUS_PROPERTY("Georeferenced", "b", A::ManagerProperty, 0, kEmits),
     SD_BUS_PROPERTY("DeviceIdentity", "s", A::ManagerProperty, 0, kEmits),
     SD_BUS_PROPERTY("ScanLevelsOnly", "b", A::ManagerProperty, 0, kEmits),
+    SD_BUS_PROPERTY("NmeaSocket", "s", A::ManagerProperty, 0, kEmits),
+    SD_BUS_PROPERTY("NmeaClients", "u", A::ManagerProperty, 0, kEmits),
     SD_BUS_METHOD_WITH_NAMES("GetPosition", "", , "a{sv}", SD_BUS_PARAM(fix), A::GetPosition,
                              SD_BUS_VTABLE_UNPRIVILEGED),
     SD_BUS_METHOD_WITH_NAMES("GetPosterior", "u", SD_BUS_PARAM(max_cells), "a{sv}",
@@ -626,6 +632,8 @@ void LocatorService::SetManager(const ManagerInfo& info) {
   AddIfChanged(manager_changed_, "DeviceIdentity", manager_.device_identity, info.device_identity);
   AddIfChanged(manager_changed_, "ScanLevelsOnly", manager_.scan_levels_only,
                info.scan_levels_only);
+  AddIfChanged(manager_changed_, "NmeaSocket", manager_.nmea_socket, info.nmea_socket);
+  AddIfChanged(manager_changed_, "NmeaClients", manager_.nmea_clients, info.nmea_clients);
   manager_ = info;
   if (!manager_changed_.empty()) MarkDirty();
 }

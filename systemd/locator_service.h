@@ -38,6 +38,8 @@ struct ManagerInfo {
   bool georeferenced = false;
   std::string device_identity;    // core::DeviceIdentity::name of the device it ranges with
   bool scan_levels_only = false;  // positions from scan levels alone: no ranging
+  std::string nmea_socket;        // where the NMEA feed listens; empty: no feed
+  uint32_t nmea_clients = 0;
 
   bool operator==(const ManagerInfo&) const = default;
 };

@@ -22,6 +22,8 @@
     <property name="Georeferenced" type="b" access="read"/>
     <property name="DeviceIdentity" type="s" access="read"/>
     <property name="ScanLevelsOnly" type="b" access="read"/>
+    <property name="NmeaSocket" type="s" access="read"/>
+    <property name="NmeaClients" type="u" access="read"/>
     <method name="GetPosition">
       <arg name="fix" type="a{sv}" direction="out"/>
     </method>

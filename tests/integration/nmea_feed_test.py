@@ -72,10 +72,30 @@ class NmeaFeedTest(unittest.TestCase):
         with open(self.conf, "w") as f:
             f.write(f"[Daemon]\nBackend=sim\nNmeaSocket={path}\n")
 
+    def manager_property(self, name):
+        connection = self.bus.connect()
+        try:
+            manager = connection.get_object(harness.BUS_NAME, harness.ROOT)
+            return manager.Get(harness.MANAGER_IFACE, name,
+                               dbus_interface="org.freedesktop.DBus.Properties")
+        finally:
+            connection.close()
+
     def test_a_client_gets_each_fix_as_nmea(self):
         mode = os.stat(self.socket_path).st_mode
         self.assertTrue(stat.S_ISSOCK(mode))
         self.assertEqual(stat.S_IMODE(mode), 0o660)
+        self.assertEqual(str(self.manager_property("NmeaSocket")), self.socket_path)
+        self.assertEqual(int(self.manager_property("NmeaClients")), 0)
+        held = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.addCleanup(held.close)
+        held.connect(self.socket_path)
+        deadline = time.monotonic() + 5  # the Manager's properties are refreshed once a second
+        while int(self.manager_property("NmeaClients")) != 1:
+            self.assertLess(time.monotonic(), deadline, "NmeaClients stayed 0")
+            time.sleep(0.1)
+        status = harness.ctl(self.bus, "status").stdout
+        self.assertIn(f"\n  NMEA:     {self.socket_path}, 1 client\n", status)
         lines = read_sentences(self.socket_path, 4)
         position = json.loads(harness.ctl(self.bus, "position", "--json").stdout)
         now = datetime.datetime.now(datetime.timezone.utc)
@@ -155,7 +175,9 @@ class SocketActivationTest(unittest.TestCase):
         with open(log_path) as f:
             text = f.read()
         self.assertEqual(code, 0, text)
-        self.assertIn("NMEA feed on the socket systemd passed (rttlocd-nmea.socket)", text)
+        # Named by its path, as the Manager's NmeaSocket names it.
+        self.assertIn(f"NMEA feed on the socket systemd passed (rttlocd-nmea.socket): {path}\n",
+                      text)
         self.assertGreaterEqual([line[3:6] for line in lines].count("RMC"), 2, text)
         self.assertTrue(os.path.exists(path))  # the socket is the service manager's, not ours
 
